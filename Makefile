@@ -1,0 +1,37 @@
+# wallimpact: every target installs what it needs into .venv first (a fresh machine has
+# only Python 3.11, pip and gcc).
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+
+.PHONY: install run test test-slow bench lint clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e '.[test]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+## The main job for now: the paper's scene, one case (configs/quickstart.yaml).
+run: $(STAMP)
+	$(BIN)/wallimpact run --config configs/quickstart.yaml --out results/runs
+
+## The test suite (coarse verification cases; a few minutes on 2 cores).
+test: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -q -m slow
+
+## Speed: particle-steps per second on 1 and all threads, time split per step.
+bench: $(STAMP)
+	$(BIN)/python bench/bench_sph.py
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+clean:
+	rm -rf $(VENV) results/runs .pytest_cache

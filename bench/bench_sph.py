@@ -1,0 +1,68 @@
+"""Benchmark of the WCSPH solver on the paper scene (make bench).
+
+Runs the paper scene at d0 = 0.005 m (80,000 fluid particles) for a fixed number of
+predictor-corrector steps (two force evaluations each) on 1 thread and on all threads,
+after a warm-up that compiles and caches the kernels, and prints particle-steps per
+second and the time per step split into neighbour search (sort + list), forces and
+integration.  Usage: python bench/bench_sph.py [--steps N] [--d0 D]
+"""
+
+import argparse
+import json
+import time
+
+import numba
+import numpy as np
+
+from wallimpact import config as C
+from wallimpact.probes import build_probes
+from wallimpact.scene import build
+from wallimpact.sph.solver import SPHSolver
+
+
+def measure(threads: int, steps: int, d0: float) -> dict:
+    numba.set_num_threads(threads)
+    cfg = C.resolve({"scene": {"angle_deg": 0.0, "v0": 4.0}, "sph": {"d0": d0}})
+    scene = build(cfg)
+    solver = SPHSolver(scene, cfg, build_probes(scene, d0))
+    for _ in range(3):  # warm-up
+        solver.advance(solver.stable_dt())
+        solver.wall_pressure()
+    for k in solver.timers:
+        solver.timers[k] = 0.0
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        solver.advance(solver.stable_dt())
+        solver.wall_pressure()
+    wall = time.perf_counter() - t0
+    n = solver.n_fluid
+    return {"threads": threads, "n_fluid": n, "n_wall": solver.n_wall, "steps": steps, "wall_s": wall,
+            "particle_steps_per_s": n * steps / wall,
+            "ms_per_step": {k: 1e3 * v / steps for k, v in solver.timers.items()}}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--steps", type=int, default=100)
+    ap.add_argument("--d0", type=float, default=0.005)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    results = []
+    for threads in sorted({1, numba.config.NUMBA_NUM_THREADS}):
+        r = measure(threads, args.steps, args.d0)
+        results.append(r)
+        if not args.json:
+            split = ", ".join(f"{k} {v:.2f}" for k, v in r["ms_per_step"].items())
+            print(f"SPH d0={args.d0:g}: {r['n_fluid']} fluid + {r['n_wall']} wall particles, {threads} thread(s): "
+                  f"{r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s "
+                  f"({1e3 * r['wall_s'] / r['steps']:.1f} ms/step: {split} ms)")
+    if len(results) == 2 and not args.json:
+        print(f"speed-up 1 -> {results[1]['threads']} threads: "
+              f"{results[1]['particle_steps_per_s'] / results[0]['particle_steps_per_s']:.2f}x")
+    if args.json:
+        print(json.dumps(results))
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()

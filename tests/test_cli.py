@@ -1,0 +1,85 @@
+"""The command line: help, bad input writes nothing, JSON summary, HDF5 layout, failure handling."""
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from wallimpact.cli import main
+
+TINY = ["--set", "sph.d0=0.05", "--set", "scene.length=0.5", "--set", "fluid.c0=40",
+        "--set", "run.t_end=0.05", "--set", "run.sample_dt=0.001", "--set", "probes.spacing=0.02"]
+
+
+def test_help_has_an_example():
+    r = CliRunner().invoke(main, ["--help"])
+    assert r.exit_code == 0 and "Example" in r.output
+    r = CliRunner().invoke(main, ["run", "--help"])
+    assert r.exit_code == 0 and "Example" in r.output
+
+
+@pytest.mark.parametrize("args, key", [
+    (["--angle", "50"], "scene.angle_deg"),
+    (["--set", "sph.d0=zero"], "sph.d0"),
+    (["--set", "nope.key=1"], "nope"),
+    (["--v0", "-1"], "scene.v0"),
+])
+def test_bad_input_is_one_line_and_writes_nothing(tmp_path, args, key):
+    out = tmp_path / "out"
+    r = CliRunner().invoke(main, ["run", "--out", str(out), *args])
+    assert r.exit_code == 2
+    lines = [ln for ln in r.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith(f"error: {key}")
+    assert not out.exists()
+
+
+def test_bad_config_file(tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(yaml.safe_dump({"sph": {"h_over_d0": 5}}))
+    r = CliRunner().invoke(main, ["run", "--config", str(cfg), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "sph.h_over_d0: 5" in r.output and "[1, 2]" in r.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_run_json_and_hdf5_layout(tmp_path):
+    out = tmp_path / "out"
+    r = CliRunner().invoke(main, ["run", "--angle", "-30", "--v0", "4", "--out", str(out), "--json",
+                                  "--set", "run.snapshot_dt=0.025", *TINY])
+    assert r.exit_code == 0, r.output
+    s = json.loads(r.output.strip().splitlines()[-1])
+    for key in ("solver", "angle_deg", "v0", "peak_pressure_pa", "peak_time_s", "peak_position_m",
+                "quasi_static_peak_pa", "peak_force_n_per_m", "impulse_n_s_per_m", "n_particles", "n_steps",
+                "wall_time_s", "output"):
+        assert key in s
+    assert s["solver"] == "sph" and s["angle_deg"] == -30.0 and s["v0"] == 4.0
+    path = out / "wall_impact_sph_a-30_v4.h5"
+    assert s["output"] == str(path) and path.exists()
+    assert not list(out.glob(".*tmp*"))
+    with h5py.File(path) as f:
+        assert f.attrs["status"] == "complete" and f.attrs["config_hash"] == s["config_hash"]
+        cfg = yaml.safe_load(f.attrs["config_yaml"])
+        assert cfg["scene"]["angle_deg"] == -30.0
+        n_pt = f["wall/s"].shape[0]
+        n_t = f["wall/time"].shape[0]
+        assert f["wall/xy"].shape == (n_pt, 2)
+        for name in ("pressure", "pressure_mean", "pressure_instant"):
+            assert f[f"wall/{name}"].shape == (n_t, n_pt)
+        assert f["wall/force"].shape == (n_t,)
+        # Interval maxima bound the means and the instants; the global peak is their max.
+        assert np.all(f["wall/pressure"][:] >= f["wall/pressure_mean"][:] - 1e-3)
+        assert abs(f["wall/pressure"][:].max() - s["peak_pressure_pa"]) <= 1e-6 * s["peak_pressure_pa"]
+        assert f["diagnostics/mass"].shape == f["diagnostics/time"].shape
+        assert len(f["snapshots"]) == 3  # t = 0, 0.025, 0.05
+        assert f["snapshots/00000/p"].dtype == np.float32
+
+
+def test_numerical_failure_is_reported_and_nothing_written(tmp_path):
+    out = tmp_path / "out"
+    r = CliRunner().invoke(main, ["run", "--out", str(out), *TINY, "--set", "sph.cfl=1.0", "--set", "fluid.c0=5",
+                                  "--set", "scene.v0=6", "--set", "run.max_density_error=0.05"])
+    assert r.exit_code == 3
+    assert "numerical failure at t =" in r.output and "(step" in r.output
+    assert not list(out.glob("*.h5")) and not list(out.glob(".*tmp*"))

@@ -1,0 +1,67 @@
+"""Wall probes and the recorder: geometry, force integration, peaks, impulse, quasi-static filter."""
+
+import math
+
+import numpy as np
+
+from wallimpact import config as C
+from wallimpact import scene as S
+from wallimpact.probes import WallRecorder, build_probes, quasi_static_peak
+
+
+def test_probe_points_lie_on_the_wall_with_inward_normals():
+    cfg = C.resolve({"scene": {"angle_deg": 30.0}, "run": {"t_end": 0.1}})
+    sc = S.build(cfg)
+    pr = build_probes(sc, 0.005)
+    a = math.radians(30.0)
+    up = np.array([-math.sin(a), math.cos(a)])
+    np.testing.assert_allclose(pr.xy, pr.s[:, None] * up[None, :], atol=1e-12)
+    assert np.diff(pr.s).max() <= 0.005 + 1e-12
+    np.testing.assert_allclose(pr.normal @ up, 0, atol=1e-12)
+    assert np.all(pr.normal[:, 0] < 0)  # into the liquid, which comes from -x
+    # Trapezoidal weights integrate a uniform pressure exactly: F = p * wall length.
+    length = sc.probe_segments[0].length
+    assert abs(pr.weight.sum() - length) < 1e-12
+
+
+def test_recorder_peak_force_impulse_and_intervals():
+    cfg = C.resolve({"scene": {"angle_deg": 0.0}, "run": {"t_end": 0.1}})
+    pr = build_probes(S.build(cfg), 0.01)
+    rec = WallRecorder(pr, sample_dt=0.01, t_end=0.1)
+    dt = 0.001
+    t = np.arange(0, 0.1 + 1e-12, dt)
+    for k, tk in enumerate(t):
+        p = np.full(len(pr), 1000.0 * math.sin(math.pi * tk / 0.1))
+        if k == 37:
+            p[5] = 5e5  # a one-step spike at point 5
+        rec.record(float(tk), p, dt if k < len(t) - 1 else 0.0)
+    res = rec.result(qs_window=0.02)
+    s = res["summary"]
+    assert s["peak_pressure_pa"] == 5e5 and abs(s["peak_time_s"] - 0.037) < 1e-12
+    assert s["peak_position_m"] == pr.s[5]
+    length = pr.weight.sum()
+    # Impulse of F = 1000 L sin(pi t / T): 1000 L * 2T/pi (trapezoid error ~1e-4 relative) plus the spike.
+    spike = (5e5 - 1000 * math.sin(math.pi * 0.037 / 0.1)) * pr.weight[5] * dt
+    assert abs(s["impulse_n_s_per_m"] - (1000 * length * 0.2 / math.pi + spike)) < 1e-3 * s["impulse_n_s_per_m"]
+    # The interval maxima keep the spike; the interval means dilute it by its duration.
+    series = res["series"]
+    assert series["pressure"][3, 5] == 5e5
+    assert series["pressure_mean"][3, 5] < 5e5 * 0.15
+    # Quasi-static: a 3-interval running median drops the spike; the sine's top (1000 Pa) remains,
+    # lowered by at most the sine's change over one interval (1 - cos(pi * 0.01 / 0.1) ~ 5%).
+    res = rec.result(qs_window=0.03)
+    assert 950 < res["summary"]["quasi_static_peak_pa"] <= 1000
+
+
+def test_quasi_static_peak_filters_an_acoustic_spike():
+    """A 0.6 ms, 2.8 MPa water-hammer spike on a 10 kPa, 0.05 s load: the 5 ms running median
+    removes the spike entirely and keeps the load's top (to 0.1%: the Gaussian changes by
+    1 - exp(-(2.5 ms / 50 ms)^2) = 0.25% across half the window, the median sits at its centre)."""
+    dt = 1e-4
+    t = np.arange(3000) * dt
+    plateau = 1e4 * np.exp(-((t - 0.15) / 0.05) ** 2)
+    spike = np.zeros_like(t)
+    spike[100:106] = 2.8e6
+    qs, k, j = quasi_static_peak((plateau + spike)[:, None], dt, 0.005)
+    assert abs(qs - 1e4) / 1e4 < 1e-3
+    assert abs(t[k] - 0.15) <= 0.0025  # anywhere within half a window of the top

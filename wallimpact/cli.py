@@ -1,0 +1,123 @@
+"""The command line: a thin Click layer over the library (config -> runner -> summary)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+
+from . import __version__
+from .config import ConfigError, load_yaml, parse_set, resolve
+from .errors import SimulationError
+
+EXIT_BAD_INPUT = 2
+EXIT_NUMERICAL = 3
+
+
+def _fail(message: str, code: int, as_json: bool = False, **extra):
+    if as_json:
+        click.echo(json.dumps({"status": "failed", "error": message, **extra}))
+    click.echo(f"error: {message}", err=True)
+    sys.exit(code)
+
+
+def build_config(config_file, solver, angle, v0, sets):
+    """Config file, then --set values, then the shortcut options (highest priority)."""
+    overrides = dict(parse_set(s) for s in sets)
+    if solver is not None:
+        overrides["solver"] = solver
+    if angle is not None:
+        overrides["scene.angle_deg"] = angle
+    if v0 is not None:
+        overrides["scene.v0"] = v0
+    tree = load_yaml(config_file) if config_file else {}
+    return resolve(tree, overrides)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="wallimpact")
+def main():
+    """Liquid impact on planar walls: WCSPH and finite-volume VOF in 2D.
+
+    Example:  wallimpact run --angle -30 --v0 4
+    """
+
+
+@main.command()
+@click.option("--config", "config_file", type=click.Path(dir_okay=False), help="YAML config file.")
+@click.option("--solver", type=click.Choice(["sph", "vof"]), help="Solver (overrides the config).")
+@click.option("--angle", type=float, help="Wall angle from the vertical [deg], scene.angle_deg.")
+@click.option("--v0", type=float, help="Impact velocity [m/s], scene.v0.")
+@click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE", help="Override any config key.")
+@click.option("--out", "out_dir", default="results/runs", show_default=True, type=click.Path(file_okay=False),
+              help="Directory of the HDF5 output.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of the text summary.")
+@click.option("--threads", type=int, default=None, help="Numba threads (default: all cores).")
+def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads):
+    """Run one case and write its wall-pressure history to HDF5.
+
+    Example:  wallimpact run --angle -30 --v0 4 --set sph.d0=0.02
+    """
+    try:
+        config = build_config(config_file, solver, angle, v0, sets)
+    except ConfigError as exc:
+        _fail(str(exc), EXIT_BAD_INPUT, as_json)
+    if threads is not None:
+        import numba
+        if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+            _fail(f"--threads: {threads} is not allowed; expected 1..{numba.config.NUMBA_NUM_THREADS}",
+                  EXIT_BAD_INPUT, as_json)
+        numba.set_num_threads(threads)
+    from .runner import run_case
+    if not as_json:
+        sc = config.scene
+        what = f"angle {sc.angle_deg:+g} deg, v0 {sc.v0:g} m/s" if sc.kind == "wall_impact" else "custom scene"
+        click.echo(f"wallimpact {__version__}: {config.solver} on {config.name} ({what}), "
+                   f"t_end {config.run.t_end:g} s", err=True)
+    try:
+        summary = run_case(config, out_dir=out_dir)
+    except SimulationError as exc:
+        _fail(str(exc), EXIT_NUMERICAL, as_json, time_s=exc.time, step=exc.step)
+    except KeyboardInterrupt:
+        _fail("interrupted; no result was written", 130, as_json)
+    if as_json:
+        click.echo(json.dumps(summary))
+    else:
+        click.echo(format_summary(summary))
+
+
+@main.command()
+def defaults():
+    """Print the default configuration with every key's meaning, unit and range.
+
+    Example:  wallimpact defaults > my_case.yaml
+    """
+    from .config import defaults_yaml
+    click.echo(defaults_yaml(), nl=False)
+
+
+def format_summary(s: dict) -> str:
+    n_key = "n_particles" if "n_particles" in s else "n_cells"
+    lines = [
+        f"peak wall pressure     {s['peak_pressure_pa']:12.1f} Pa  at t = {s['peak_time_s']:.5f} s, "
+        f"{s['peak_position_m']:.3f} m along the wall from its foot",
+        f"quasi-static peak      {s['quasi_static_peak_pa']:12.1f} Pa  at t = {s['quasi_static_peak_time_s']:.4f} s, "
+        f"{s['quasi_static_peak_position_m']:.3f} m",
+        f"peak wall force        {s['peak_force_n_per_m']:12.1f} N/m at t = {s['peak_force_time_s']:.5f} s",
+        f"impulse                {s['impulse_n_s_per_m']:12.2f} N s/m",
+    ]
+    if s.get("rho0_c0_v0_pa"):
+        lines.append(f"rho0 c0 v0 (reference) {s['rho0_c0_v0_pa']:12.1f} Pa")
+    lines += [
+        f"{n_key.replace('n_', '')}: {s[n_key]}, steps: {s['n_steps']}, wall time {s['wall_time_s']:.1f} s, "
+        f"mass change {s['mass_relative_change']:.1e}, max |rho/rho0-1| {s['max_density_error']:.2e}",
+    ]
+    if s.get("output"):
+        size = s.get("file_size_bytes", 0) / 1e6
+        lines.append(f"output: {s['output']} ({size:.1f} MB)")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

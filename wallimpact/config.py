@@ -1,0 +1,469 @@
+"""The configuration schema: every key, its type, default, unit and allowed range.
+
+One entry point, :func:`resolve`, turns untrusted input (a YAML file read with
+``yaml.safe_load``, ``--set`` overrides, CLI shortcuts) into an immutable,
+validated :class:`Config`.  Anything unknown, of the wrong type or out of range
+raises :class:`ConfigError` with one line naming the key, the value and what is
+allowed; nothing else in the package validates input.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """Bad input: the message is one line naming the key, the value and what is allowed."""
+
+
+@dataclass(frozen=True)
+class Field:
+    """One configuration key: its type, default, unit, range and meaning."""
+
+    key: str
+    kind: str  # "float", "int", "str", "bool", or a structured kind ("fluid_boxes", "polylines", "segments")
+    default: Any
+    doc: str
+    unit: str = ""
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False  # lo is exclusive
+    choices: tuple = ()
+    nullable: bool = False  # None means "derive it from the scene" (documented in doc)
+    pattern: str | None = None
+
+    def allowed(self) -> str:
+        """Human description of the allowed values (used in error messages and the reference)."""
+        if self.choices:
+            text = "one of " + ", ".join(str(c) for c in self.choices)
+        elif self.kind in ("float", "int"):
+            lo = "-inf" if self.lo is None else f"{self.lo:g}"
+            hi = "+inf" if self.hi is None else f"{self.hi:g}"
+            text = f"a{'n integer' if self.kind == 'int' else ' number'} in {'(' if self.lo_open else '['}{lo}, {hi}]"
+        elif self.kind == "str" and self.pattern:
+            text = f"a string matching {self.pattern}"
+        elif self.kind == "bool":
+            text = "true or false"
+        else:
+            text = STRUCTURED_DOC.get(self.kind, self.kind)
+        if self.nullable:
+            text += " or null (derived from the scene)"
+        return text
+
+
+STRUCTURED_DOC = {
+    "fluid_boxes": "a list of {box: [x0, y0, x1, y1], velocity: [u, v]} with x0 < x1, y0 < y1",
+    "polylines": "a list of polylines, each a list of at least two [x, y] points",
+    "segments": "a list of segments, each two [x, y] points",
+}
+
+SOLVERS = ("sph", "vof")
+
+# The schema. Defaults reproduce the paper (Viccione, Bovolin & Pugliese Carratelli), sections 2-4.
+SCHEMA: dict[str, tuple[Field, ...]] = {
+    "": (
+        Field("name", "str", "wall_impact", "Name of the run; used in output file names.",
+              pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"),
+        Field("solver", "str", "sph", "Which solver runs the scene.", choices=SOLVERS),
+    ),
+    "scene": (
+        Field("kind", "str", "wall_impact", "wall_impact: the paper's block against an inclined wall; "
+              "custom: boxes, walls and probes given below.", choices=("wall_impact", "custom")),
+        Field("angle_deg", "float", 0.0, "Wall inclination from the vertical, counterclockwise "
+              "(> 0 leans back over the water, < 0 slopes away like a seawall).", "deg", -45.0, 45.0),
+        Field("v0", "float", 2.0, "Initial horizontal velocity of the block, toward the wall.", "m/s", 0.0, 20.0),
+        Field("length", "float", 4.0, "Block length (paper: 4.00 m).", "m", 0.0, 50.0, lo_open=True),
+        Field("h0", "float", 0.5, "Block height (paper: 0.50 m).", "m", 0.0, 10.0, lo_open=True),
+        Field("gap", "float", 0.02, "Horizontal distance between the block's front face and the wall where "
+              "they are closest (the paper says only 'close').", "m", 0.0, 1.0),
+        Field("gravity", "float", 9.81, "Gravitational acceleration, acting in -y.", "m/s^2", 0.0, 100.0),
+        Field("wall_thickness", "float", 0.05, "Thickness of every rigid wall; the solid lies on the right "
+              "of the polyline's direction.", "m", 0.0, 1.0, lo_open=True),
+        Field("runup_factor", "float", 1.5, "Wall height = h0 + runup_factor * v0^2/(2 g) (the stagnation "
+              "head with a margin for the jet); water above it overtops.", "", 0.0, 10.0),
+        Field("wall_height", "float", None, "Vertical height of the struck wall.", "m", 0.0, 100.0,
+              lo_open=True, nullable=True),
+        Field("floor_behind", "float", None, "Floor length behind the block's rear face "
+              "(default: how far the rear collapse travels back in run.t_end).", "m", 0.0, 100.0, nullable=True),
+        Field("fluid", "fluid_boxes", (), "custom scenes: fluid rectangles with their initial velocity; "
+              "the initial pressure is hydrostatic below each box's top."),
+        Field("walls", "polylines", (), "custom scenes: rigid walls as polylines (solid on the right)."),
+        Field("probes", "segments", (), "custom scenes: wall segments where pressure is sampled "
+              "(fluid on the left of the segment's direction)."),
+    ),
+    "fluid": (
+        Field("rho0", "float", 1000.0, "Reference density.", "kg/m^3", 1.0, 20000.0),
+        Field("nu", "float", 1.0e-6, "Kinematic viscosity (water at 20 C).", "m^2/s", 0.0, 1.0),
+        Field("c0", "float", 1400.0, "Reference speed of sound (paper: 1400 m/s).", "m/s", 0.1, 10000.0),
+        Field("gamma", "float", 7.0, "Tait exponent.", "", 1.0, 10.0),
+    ),
+    "sph": (
+        Field("d0", "float", 0.005, "Initial particle spacing (paper: 0.005 m).", "m", 1e-4, 1.0),
+        Field("h_over_d0", "float", 1.3, "Smoothing length over spacing (paper: 1.3); support is 2h.",
+              "", 1.0, 2.0),
+        Field("delta", "float", 0.1, "delta-SPH density-diffusion coefficient (paper's xi).", "", 0.0, 1.0),
+        Field("alpha", "float", 0.0, "Monaghan artificial viscosity coefficient (0: laminar only, "
+              "as the paper).", "", 0.0, 1.0),
+        Field("cfl", "float", 0.25, "Acoustic Courant number: dt = cfl * h / (c0 + max|u|).", "",
+              0.0, 1.0, lo_open=True),
+        Field("max_neighbours", "int", 64, "Neighbour-list width per particle (grown automatically).",
+              "", 16, 1024),
+    ),
+    "vof": (
+        Field("dx", "float", 0.01, "Cell size (paper's Flow3D runs: 0.01 m).", "m", 1e-4, 1.0),
+        Field("cfl", "float", 0.5, "Courant number of the time step.", "", 0.0, 1.0, lo_open=True),
+    ),
+    "run": (
+        Field("t_end", "float", 0.3, "Simulated time.", "s", 0.0, 100.0, lo_open=True),
+        Field("sample_dt", "float", 1.0e-4, "Interval of the stored wall-pressure samples "
+              "(max, mean and instantaneous value over each interval; peaks use every step).", "s",
+              1e-7, 1.0),
+        Field("snapshot_dt", "float", 0.0, "Interval of field snapshots (0: none).", "s", 0.0, 100.0),
+        Field("max_density_error", "float", 0.2, "Blow-up guard: max |rho/rho0 - 1| before the run is stopped.",
+              "", 0.0, 1.0, lo_open=True),
+        Field("max_steps", "int", 50_000_000, "Hard cap on the number of time steps.", "", 1, 10**10),
+    ),
+    "probes": (
+        Field("spacing", "float", None, "Spacing of wall pressure points along the wall "
+              "(default: sph.d0; at most sph.d0 for the SPH solver).", "m", 1e-4, 1.0, nullable=True),
+        Field("qs_window", "float", 0.005, "Quasi-static peak: length of the centred running median "
+              "applied to each point's pressure before taking the max (more than twice the "
+              "acoustic phase, ~h0/c0).", "s", 0.0, 10.0),
+        Field("dry_fraction", "float", 0.1, "A wall point reads 0 Pa while the kernel-weighted liquid "
+              "fraction around it is below this.", "", 0.0, 1.0),
+    ),
+}
+
+
+def _section_dataclass_repr(section: str, values: dict) -> str:
+    inner = ", ".join(f"{k}={v!r}" for k, v in values.items())
+    return f"{section}({inner})"
+
+
+class Section:
+    """An immutable, attribute-access view of one validated config section."""
+
+    __slots__ = ("_name", "_values")
+
+    def __init__(self, name: str, values: dict):
+        object.__setattr__(self, "_name", name)
+        object.__setattr__(self, "_values", dict(values))
+
+    def __getattr__(self, key: str):
+        try:
+            return self._values[key]
+        except KeyError:
+            raise AttributeError(f"{self._name}.{key}") from None
+
+    def __setattr__(self, key, value):
+        raise AttributeError("config sections are immutable")
+
+    def as_dict(self) -> dict:
+        return copy.deepcopy(self._values)
+
+    def __repr__(self):
+        return _section_dataclass_repr(self._name, self._values)
+
+
+@dataclass(frozen=True)
+class Config:
+    """A validated, immutable configuration.  Build it with :func:`resolve`."""
+
+    name: str
+    solver: str
+    scene: Section
+    fluid: Section
+    sph: Section
+    vof: Section
+    run: Section
+    probes: Section
+    _tree: dict = field(repr=False, compare=False)
+
+    def as_dict(self) -> dict:
+        """The full resolved configuration as plain Python (lists, not tuples)."""
+        return _to_plain(copy.deepcopy(self._tree))
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(self.as_dict(), sort_keys=False)
+
+    def hash(self) -> str:
+        """sha256 of the canonical JSON form of the resolved config (first 16 hex digits)."""
+        text = json.dumps(self.as_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def replace(self, **dotted: Any) -> "Config":
+        """A new validated config with dotted keys replaced, e.g. ``replace(**{"sph.d0": 0.01})``."""
+        tree = self.as_dict()
+        for key, value in dotted.items():
+            _set_dotted(tree, key, value)
+        return resolve(tree)
+
+
+def _to_plain(value):
+    if isinstance(value, dict):
+        return {k: _to_plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_to_plain(v) for v in value]
+    return value
+
+
+def defaults() -> dict:
+    """The default configuration tree (plain dicts)."""
+    tree: dict = {}
+    for section, fields in SCHEMA.items():
+        target = tree if section == "" else tree.setdefault(section, {})
+        for f in fields:
+            target[f.key] = _to_plain(copy.deepcopy(f.default))
+    return tree
+
+
+def _fmt(value) -> str:
+    text = repr(value) if isinstance(value, str) else json.dumps(_to_plain(value)) if isinstance(
+        value, (list, tuple, dict)) else str(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _fail(key: str, value, allowed: str):
+    raise ConfigError(f"{key}: {_fmt(value)} is not allowed; expected {allowed}")
+
+
+def _number(key: str, value, f: Field) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        _fail(key, value, f.allowed())
+    value = float(value)
+    if not math.isfinite(value):
+        _fail(key, value, f.allowed())
+    return value
+
+
+def _check_value(key: str, value, f: Field):
+    if value is None:
+        if f.nullable:
+            return None
+        _fail(key, value, f.allowed())
+    if f.kind in ("float", "int"):
+        number = _number(key, value, f)
+        if f.kind == "int":
+            if number != int(number):
+                _fail(key, value, f.allowed())
+            number = int(number)
+        too_low = f.lo is not None and (number <= f.lo if f.lo_open else number < f.lo)
+        too_high = f.hi is not None and number > f.hi
+        if too_low or too_high:
+            _fail(key, value, f.allowed())
+        return number
+    if f.kind == "str":
+        if not isinstance(value, str):
+            _fail(key, value, f.allowed())
+        if f.choices and value not in f.choices:
+            _fail(key, value, f.allowed())
+        if f.pattern and not re.match(f.pattern, value):
+            _fail(key, value, f.allowed())
+        return value
+    if f.kind == "bool":
+        if not isinstance(value, bool):
+            _fail(key, value, f.allowed())
+        return value
+    if f.kind == "fluid_boxes":
+        return _check_fluid_boxes(key, value, f)
+    if f.kind == "polylines":
+        return _check_polylines(key, value, f, min_points=2, exact=None)
+    if f.kind == "segments":
+        return _check_polylines(key, value, f, min_points=2, exact=2)
+    raise AssertionError(f.kind)
+
+
+def _point(key: str, value, f: Field) -> tuple[float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        _fail(key, value, "an [x, y] pair of numbers")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)) \
+                or abs(float(v)) > 1e4:
+            _fail(key, value, "an [x, y] pair of finite numbers within +-1e4 m")
+        out.append(float(v))
+    return tuple(out)
+
+
+def _check_polylines(key, value, f, min_points, exact):
+    if not isinstance(value, (list, tuple)):
+        _fail(key, value, f.allowed())
+    lines = []
+    for i, line in enumerate(value):
+        k = f"{key}[{i}]"
+        if not isinstance(line, (list, tuple)) or len(line) < min_points or (exact and len(line) != exact):
+            _fail(k, line, f.allowed())
+        pts = tuple(_point(f"{k}[{j}]", p, f) for j, p in enumerate(line))
+        for j in range(len(pts) - 1):
+            if math.dist(pts[j], pts[j + 1]) < 1e-9:
+                _fail(f"{k}[{j + 1}]", list(pts[j + 1]), "a point distinct from the previous one")
+        lines.append(pts)
+    return tuple(lines)
+
+
+def _check_fluid_boxes(key, value, f):
+    if not isinstance(value, (list, tuple)):
+        _fail(key, value, f.allowed())
+    boxes = []
+    for i, item in enumerate(value):
+        k = f"{key}[{i}]"
+        if not isinstance(item, dict):
+            _fail(k, item, f.allowed())
+        unknown = set(item) - {"box", "velocity"}
+        if unknown:
+            u = sorted(unknown)[0]
+            _fail(f"{k}.{u}", item[u], "only the keys box and velocity")
+        box = item.get("box")
+        if not isinstance(box, (list, tuple)) or len(box) != 4:
+            _fail(f"{k}.box", box, "[x0, y0, x1, y1] with x0 < x1 and y0 < y1")
+        x0, y0 = _point(f"{k}.box", box[:2], f)
+        x1, y1 = _point(f"{k}.box", box[2:], f)
+        if not (x0 < x1 and y0 < y1):
+            _fail(f"{k}.box", box, "[x0, y0, x1, y1] with x0 < x1 and y0 < y1")
+        vel = _point(f"{k}.velocity", item.get("velocity", [0.0, 0.0]), f)
+        if max(abs(vel[0]), abs(vel[1])) > 100.0:
+            _fail(f"{k}.velocity", list(vel), "components within +-100 m/s")
+        boxes.append({"box": (x0, y0, x1, y1), "velocity": vel})
+    return tuple(boxes)
+
+
+def _set_dotted(tree: dict, key: str, value):
+    parts = key.split(".")
+    if len(parts) == 1:
+        tree[parts[0]] = value
+    elif len(parts) == 2:
+        section = tree.setdefault(parts[0], {})
+        if not isinstance(section, dict):
+            raise ConfigError(f"{parts[0]}: {_fmt(section)} is not allowed; expected a mapping of keys")
+        section[parts[1]] = value
+    else:
+        raise ConfigError(f"{key}: is not a config key; expected section.key or key")
+
+
+def parse_set(assignment: str) -> tuple[str, Any]:
+    """Parse one ``--set section.key=value``; the value is read as a YAML scalar or list (safe loader)."""
+    if "=" not in assignment:
+        raise ConfigError(f"--set: {assignment!r} is not allowed; expected section.key=value")
+    key, text = assignment.split("=", 1)
+    key = key.strip()
+    try:
+        value = yaml.safe_load(text) if text.strip() != "" else None
+    except yaml.YAMLError:
+        raise ConfigError(f"{key}: {text!r} is not allowed; expected a YAML value") from None
+    return key, value
+
+
+def load_yaml(path: str | Path) -> dict:
+    """Read a YAML config file with the safe loader; the top level must be a mapping."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"--config: {str(path)!r} cannot be read ({exc.strerror or exc})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark else ""
+        raise ConfigError(f"--config: {str(path)!r} is not valid YAML{where}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"--config: {str(path)!r} holds a {type(data).__name__}; expected a mapping of keys")
+    return data
+
+
+# Keys a file may carry that are not part of one run's config (read by other commands).
+EXTRA_TOP_LEVEL = ("sweep",)
+
+
+def resolve(tree: dict | None = None, overrides: dict[str, Any] | None = None) -> Config:
+    """Validate ``tree`` (from YAML) plus dotted ``overrides`` on top of the defaults."""
+    tree = copy.deepcopy(tree or {})
+    for key in EXTRA_TOP_LEVEL:
+        tree.pop(key, None)
+    for key, value in (overrides or {}).items():
+        _set_dotted(tree, key, value)
+    merged = defaults()
+    fields_by_section = {s: {f.key: f for f in fs} for s, fs in SCHEMA.items()}
+    for key, value in tree.items():
+        if key in fields_by_section[""]:
+            merged[key] = _check_value(key, value, fields_by_section[""][key])
+        elif key in SCHEMA:
+            if not isinstance(value, dict):
+                _fail(key, value, "a mapping of keys")
+            for sub, subvalue in value.items():
+                if sub not in fields_by_section[key]:
+                    known = ", ".join(fields_by_section[key])
+                    raise ConfigError(f"{key}.{sub}: is not a config key; allowed keys in {key}: {known}")
+                merged[key][sub] = _check_value(f"{key}.{sub}", subvalue, fields_by_section[key][sub])
+        else:
+            known = ", ".join([k for k in fields_by_section[""]] + [k for k in SCHEMA if k])
+            raise ConfigError(f"{key}: is not a config key; allowed top-level keys: {known}")
+    # Normalise defaults through the same checks so types are uniform.
+    for section, fields in SCHEMA.items():
+        target = merged if section == "" else merged[section]
+        for f in fields:
+            name = f.key if section == "" else f"{section}.{f.key}"
+            target[f.key] = _check_value(name, target[f.key], f)
+    _check_cross(merged)
+    frozen = {s: Section(s, merged[s]) for s in SCHEMA if s}
+    return Config(name=merged["name"], solver=merged["solver"], _tree=merged, **frozen)
+
+
+def _check_cross(m: dict):
+    """Constraints between keys."""
+    scene = m["scene"]
+    if scene["kind"] == "custom":
+        if not scene["fluid"]:
+            _fail("scene.fluid", [], "at least one fluid box when scene.kind is custom")
+        if not scene["probes"]:
+            _fail("scene.probes", [], "at least one probe segment when scene.kind is custom")
+    else:
+        for key in ("fluid", "walls", "probes"):
+            if scene[key]:
+                _fail(f"scene.{key}", scene[key], "an empty list unless scene.kind is custom")
+    if m["run"]["sample_dt"] > m["run"]["t_end"]:
+        _fail("run.sample_dt", m["run"]["sample_dt"], f"at most run.t_end = {m['run']['t_end']:g} s")
+    spacing = m["probes"]["spacing"]
+    if spacing is not None and spacing > m["sph"]["d0"] * 1.0000001 and m["solver"] == "sph":
+        _fail("probes.spacing", m["probes"]["spacing"], f"at most sph.d0 = {m['sph']['d0']:g} m")
+
+
+def load(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> Config:
+    """Load a YAML file (or the defaults) and apply dotted overrides."""
+    tree = load_yaml(path) if path is not None else {}
+    return resolve(tree, overrides)
+
+
+def defaults_yaml() -> str:
+    """The default configuration as commented YAML (configs/default.yaml is this text)."""
+    lines = ["# wallimpact default configuration: every key, its default, unit and allowed values.",
+             "# Generated by `wallimpact defaults`; tests/test_config.py checks it is current.", ""]
+
+    def emit(f: Field, indent: str):
+        unit = f" [{f.unit}]" if f.unit else ""
+        lines.append(f"{indent}# {f.doc}{unit} Allowed: {f.allowed()}.")
+        value = yaml.safe_dump({f.key: _to_plain(f.default)}, default_flow_style=True).strip()
+        lines.append(f"{indent}{value[1:-1] if value.startswith('{') else value}")
+
+    for section, fields in SCHEMA.items():
+        if section == "":
+            for f in fields:
+                emit(f, "")
+            lines.append("")
+            continue
+        lines.append(f"{section}:")
+        for f in fields:
+            emit(f, "  ")
+        lines.append("")
+    return "\n".join(lines)

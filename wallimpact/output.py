@@ -1,0 +1,101 @@
+"""The HDF5 writer: one self-describing file per case, written atomically.
+
+The file is written under a hidden temporary name beside its destination and renamed
+only when complete, so a file with the final name is always a complete result; a run
+that fails or is interrupted leaves nothing under that name (the temporary file is
+removed).  Layout (documented in the README):
+
+/                      attrs: wallimpact_version, solver, config_yaml, config_hash, status,
+                              wall_time_s, cpu_time_s, n_steps, n_particles|n_cells, summary values
+/scene                 attrs: decisions (what the scene builder chose and why)
+/wall/s, /wall/xy, /wall/normal, /wall/weight            [point]
+/wall/time             [sample]    start of each sample_dt interval (s)
+/wall/pressure         [sample, point]  max over the interval's steps (Pa)
+/wall/pressure_mean    [sample, point]  time mean over the interval (Pa)
+/wall/pressure_instant [sample, point]  value at the interval's first step (Pa)
+/wall/force, /wall/force_mean, /wall/force_instant     [sample]  (N/m), same three reductions
+/diagnostics/time, dt, mass, kinetic_energy, max_density_error, n_escaped, n_in_walls  [record]
+/snapshots/NNNNN/...   per snapshot (attr time): fields of the solver, float32
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from . import __version__
+
+COMPRESSION = dict(compression="gzip", compression_opts=4, shuffle=True)
+
+UNITS = {
+    "s": "m", "xy": "m", "normal": "1", "weight": "m", "time": "s", "pressure": "Pa", "pressure_mean": "Pa",
+    "pressure_instant": "Pa", "force": "N/m", "force_mean": "N/m", "force_instant": "N/m", "dt": "s",
+    "mass": "kg/m", "kinetic_energy": "J/m", "max_density_error": "1", "x": "m", "y": "m", "u": "m/s",
+    "v": "m/s", "p": "Pa", "rho": "kg/m^3",
+}
+
+
+def temporary_path(path: Path) -> Path:
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+
+
+class CaseWriter:
+    """Streams a case into a temporary HDF5 file; :meth:`finish` renames it into place."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.tmp = temporary_path(self.path)
+        self.file = h5py.File(self.tmp, "w")
+        self.file.attrs["status"] = "running"
+        self.n_snapshots = 0
+
+    def write_snapshot(self, t: float, fields: dict[str, np.ndarray]) -> None:
+        group = self.file.create_group(f"snapshots/{self.n_snapshots:05d}")
+        group.attrs["time"] = t
+        for key, value in fields.items():
+            ds = group.create_dataset(key, data=value, **(COMPRESSION if value.size > 64 else {}))
+            if key in UNITS:
+                ds.attrs["units"] = UNITS[key]
+        self.n_snapshots += 1
+
+    def finish(self, attrs: dict, groups: dict[str, dict[str, np.ndarray]]) -> Path:
+        """Write the root attributes and the groups, mark complete, close and rename."""
+        f = self.file
+        for name, datasets in groups.items():
+            group = f.require_group(name)
+            for key, value in datasets.items():
+                if isinstance(value, str):
+                    group.attrs[key] = value
+                    continue
+                value = np.asarray(value)
+                if value.dtype == np.float64 and value.ndim == 2:
+                    value = value.astype(np.float32)  # pressure maps: float32 is 7 digits, plenty
+                ds = group.create_dataset(key, data=value, **(COMPRESSION if value.size > 64 else {}))
+                if key in UNITS:
+                    ds.attrs["units"] = UNITS[key]
+        f.attrs["wallimpact_version"] = __version__
+        for key, value in attrs.items():
+            f.attrs[key] = value
+        f.attrs["n_snapshots"] = self.n_snapshots
+        f.attrs["status"] = "complete"
+        f.close()
+        os.replace(self.tmp, self.path)
+        return self.path
+
+    def abort(self) -> None:
+        """Drop the temporary file: nothing is left under the final name."""
+        try:
+            self.file.close()
+        except Exception:  # noqa: BLE001 - the file may already be closed or broken
+            pass
+        self.tmp.unlink(missing_ok=True)
+
+
+def read_summary(path: str | Path) -> dict:
+    """Root attributes of a case file as plain Python values."""
+    with h5py.File(path, "r") as f:
+        return {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items()}

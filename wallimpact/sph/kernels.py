@@ -1,0 +1,378 @@
+"""Numba kernels of the WCSPH solver: arrays in, arrays out, no Python objects.
+
+Particle kinds: FLUID moves; WALL is a fixed boundary (dummy) particle whose pressure
+and velocity are extrapolated from the fluid (Adami, Hu & Adams 2012, JCP 231, eqs.
+22-28); ESCAPED is a fluid particle that left the domain: frozen, outside every cell.
+
+Conventions (PySPH-like): ``i`` is the destination, ``j`` the source, ``dx = x_i - x_j``,
+``r = |dx|``, ``grad_i W_ij = F(r) * dx`` with ``F = W'(r)/r``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+FLUID = np.int8(0)
+WALL = np.int8(1)
+ESCAPED = np.int8(2)
+
+_PAR = dict(parallel=True, cache=True, fastmath=False)
+_SER = dict(cache=True)
+
+
+# --- Wendland C2 kernel in 2D, compact support 2h (Dehnen & Aly 2012, MNRAS 425) ---------------
+@njit(**_SER)
+def wendland_w(r, h):
+    """W(r) = 7/(4 pi h^2) (1 - q/2)^4 (2q + 1), q = r/h <= 2."""
+    q = r / h
+    if q >= 2.0:
+        return 0.0
+    t = 1.0 - 0.5 * q
+    return 7.0 / (4.0 * math.pi * h * h) * t * t * t * t * (2.0 * q + 1.0)
+
+
+@njit(**_SER)
+def wendland_f(r, h):
+    """F(r) = W'(r)/r = -5 * 7/(4 pi h^4) (1 - q/2)^3, so that grad W = F * dx."""
+    q = r / h
+    if q >= 2.0:
+        return 0.0
+    t = 1.0 - 0.5 * q
+    return -5.0 * 7.0 / (4.0 * math.pi * h * h * h * h) * t * t * t
+
+
+@njit(parallel=True, cache=True)
+def kernel_values(r, h):
+    """W and F = W'/r for an array of distances (used by the tests)."""
+    w = np.empty_like(r)
+    f = np.empty_like(r)
+    for k in prange(r.shape[0]):
+        w[k] = wendland_w(r[k], h)
+        f[k] = wendland_f(r[k], h)
+    return w, f
+
+
+# --- Cell-linked list and neighbour list -----------------------------------------------------
+@njit(parallel=True, cache=True)
+def assign_cells(x, y, kind, xmin, ymin, cell_size, ncx, ncy):
+    """Cell index of every particle; escaped particles go to the sentinel cell ncx*ncy."""
+    n = x.shape[0]
+    cell = np.empty(n, dtype=np.int64)
+    sentinel = ncx * ncy
+    for i in prange(n):
+        if kind[i] == ESCAPED:
+            cell[i] = sentinel
+            continue
+        ix = int((x[i] - xmin) / cell_size)
+        iy = int((y[i] - ymin) / cell_size)
+        ix = min(max(ix, 0), ncx - 1)
+        iy = min(max(iy, 0), ncy - 1)
+        cell[i] = iy * ncx + ix
+    return cell
+
+
+@njit(**_SER)
+def counting_sort(cell, ncells):
+    """Stable counting sort by cell: returns (order, start) with particles of cell c at
+    order[start[c]:start[c+1]]; ``ncells`` includes the sentinel cell."""
+    n = cell.shape[0]
+    start = np.zeros(ncells + 1, dtype=np.int64)
+    for i in range(n):
+        start[cell[i] + 1] += 1
+    for c in range(ncells):
+        start[c + 1] += start[c]
+    pos = start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        c = cell[i]
+        order[pos[c]] = i
+        pos[c] += 1
+    return order, start
+
+
+@njit(parallel=True, cache=True)
+def permute_rows(state, order, out):
+    """out[:, k] = state[:, order[k]] for a [fields, n] array."""
+    nf = state.shape[0]
+    for k in prange(order.shape[0]):
+        j = order[k]
+        for f in range(nf):
+            out[f, k] = state[f, j]
+    return out
+
+
+@njit(parallel=True, cache=True)
+def permute_int(a, order):
+    out = np.empty_like(a)
+    for k in prange(order.shape[0]):
+        out[k] = a[order[k]]
+    return out
+
+
+@njit(parallel=True, cache=True)
+def build_neighbours(x, y, kind, start, xmin, ymin, cell_size, ncx, ncy, support, nbr, count):
+    """Fixed-width neighbour list of particles sorted by cell.
+
+    Fluid particles list every fluid and wall particle within ``support``; wall particles
+    list only fluid ones (all the wall extrapolation needs).  ``count[i]`` may exceed
+    ``nbr.shape[1]``: the caller then grows the list and calls again.  Returns max count.
+    """
+    n = x.shape[0]
+    width = nbr.shape[1]
+    s2 = support * support
+    for i in prange(n):
+        if kind[i] == ESCAPED:
+            count[i] = 0
+            continue
+        ix = min(max(int((x[i] - xmin) / cell_size), 0), ncx - 1)
+        iy = min(max(int((y[i] - ymin) / cell_size), 0), ncy - 1)
+        wall_i = kind[i] == WALL
+        c_n = 0
+        for jy in range(max(iy - 1, 0), min(iy + 2, ncy)):
+            row = jy * ncx
+            for jx in range(max(ix - 1, 0), min(ix + 2, ncx)):
+                c = row + jx
+                for j in range(start[c], start[c + 1]):
+                    if j == i:
+                        continue
+                    if wall_i and kind[j] != FLUID:
+                        continue
+                    ddx = x[i] - x[j]
+                    ddy = y[i] - y[j]
+                    if ddx * ddx + ddy * ddy < s2:
+                        if c_n < width:
+                            nbr[i, c_n] = j
+                        c_n += 1
+        count[i] = c_n
+    mx = 0
+    for i in range(n):
+        mx = max(mx, count[i])
+    return mx
+
+
+# --- Equation of state (Tait, paper eq. 6) in terms of l = log(rho/rho0) ------------------------
+@njit(parallel=True, cache=True)
+def equation_of_state(logr, kind, rho0, b_tait, gamma, rho, p):
+    """rho = rho0 exp(l);  p = B ((rho/rho0)^gamma - 1) = B expm1(gamma l),  B = c0^2 rho0 / gamma."""
+    for i in prange(logr.shape[0]):
+        if kind[i] == FLUID:
+            rho[i] = rho0 * math.exp(logr[i])
+            p[i] = b_tait * math.expm1(gamma * logr[i])
+    return rho, p
+
+
+@njit(parallel=True, cache=True)
+def wall_extrapolation(x, y, u, v, kind, nbr, count, rho, p, uw, vw, h, gx, gy, rho0, b_tait, gamma):
+    """Adami et al. (2012) wall state for each wall particle w from its fluid neighbours f:
+
+    p_w = [sum_f p_f W_wf + (g - a_w) . sum_f rho_f (x_w - x_f) W_wf] / sum_f W_wf   (a_w = 0)
+    rho_w from the inverse Tait equation;  u_w = 2 u_wall - u~ = -sum u_f W / sum W  (no slip).
+    Wall particles with no fluid neighbour keep p = 0, rho = rho0.
+    """
+    n = x.shape[0]
+    for i in prange(n):
+        if kind[i] != WALL:
+            continue
+        sw = 0.0
+        sp = 0.0
+        su = 0.0
+        sv = 0.0
+        for k in range(count[i]):
+            j = nbr[i, k]
+            ddx = x[i] - x[j]
+            ddy = y[i] - y[j]
+            w = wendland_w(math.sqrt(ddx * ddx + ddy * ddy), h)
+            sw += w
+            sp += (p[j] + rho[j] * (gx * ddx + gy * ddy)) * w
+            su += u[j] * w
+            sv += v[j] * w
+        if sw > 1e-12:
+            pw = sp / sw
+            if pw < -0.9 * b_tait:
+                pw = -0.9 * b_tait
+            p[i] = pw
+            rho[i] = rho0 * math.exp(math.log1p(pw / b_tait) / gamma)
+            uw[i] = -su / sw
+            vw[i] = -sv / sw
+        else:
+            p[i] = 0.0
+            rho[i] = rho0
+            uw[i] = 0.0
+            vw[i] = 0.0
+    return p, rho
+
+
+@njit(parallel=True, cache=True)
+def fluid_rates(x, y, u, v, mass, kind, nbr, count, rho, p, uw, vw,
+                h, c0, rho0, delta, nu, alpha, gx, gy, ax, ay, dlogr):
+    """Right-hand sides for fluid particles (paper eqs. 3-4), gathered over neighbours.
+
+    d l_i/dt  = sum_j V_j u_ij . grad_i W_ij                           (continuity, l = log rho/rho0)
+              + (delta h c0 / rho_i) sum_j V_j psi_ij . grad_i W_ij     (delta-SPH, fluid pairs only)
+      psi_ij  = 2 (rho_j - rho_i - drho^H_ij) (x_j - x_i) / r^2, drho^H_ij = rho0 g.(x_j - x_i)/c0^2
+                (Molteni & Colagrossi 2009; hydrostatic part removed as Fourtakas et al. 2019)
+    du_i/dt   = - sum_j m_j (p_i + p_j)/(rho_i rho_j) grad_i W_ij
+              + sum_j 4 nu m_j (x_ij . grad_i W_ij) u_ij / ((rho_i + rho_j)(r^2 + 0.01 h^2))
+                (laminar viscosity, Lo & Shao 2002; Morris et al. 1997)
+              - sum_j m_j Pi_ij grad_i W_ij  (Monaghan artificial viscosity, only if alpha > 0)
+              + g
+    Walls: the continuity term uses the wall's own (zero) velocity, the viscous term the
+    extrapolated no-slip velocity (uw, vw), the pressure term the extrapolated p_w, rho_w.
+    """
+    n = x.shape[0]
+    eta2 = 0.01 * h * h
+    dhc = delta * h * c0
+    hyd = rho0 / (c0 * c0)
+    for i in prange(n):
+        if kind[i] != FLUID:
+            ax[i] = 0.0
+            ay[i] = 0.0
+            dlogr[i] = 0.0
+            continue
+        xi = x[i]
+        yi = y[i]
+        ui = u[i]
+        vi = v[i]
+        rhoi = rho[i]
+        pi_ = p[i]
+        acc_x = 0.0
+        acc_y = 0.0
+        div = 0.0
+        diff = 0.0
+        for k in range(count[i]):
+            j = nbr[i, k]
+            ddx = xi - x[j]
+            ddy = yi - y[j]
+            r2 = ddx * ddx + ddy * ddy
+            f = wendland_f(math.sqrt(r2), h)
+            rhoj = rho[j]
+            mj = mass[j]
+            vol = mj / rhoj
+            if kind[j] == FLUID:
+                dux = ui - u[j]
+                duy = vi - v[j]
+                div += vol * f * (dux * ddx + duy * ddy)
+                drho_h = hyd * (gx * (-ddx) + gy * (-ddy))
+                diff += vol * (-2.0 * f) * (rhoj - rhoi - drho_h)
+                vdux = dux
+                vduy = duy
+            else:
+                div += vol * f * (ui * ddx + vi * ddy)
+                vdux = ui - uw[j]
+                vduy = vi - vw[j]
+            pres = -mj * (pi_ + p[j]) / (rhoi * rhoj) * f
+            visc = 4.0 * nu * mj * f * r2 / ((rhoi + rhoj) * (r2 + eta2))
+            acc_x += pres * ddx + visc * vdux
+            acc_y += pres * ddy + visc * vduy
+            if alpha > 0.0:
+                uv = vdux * ddx + vduy * ddy
+                if uv < 0.0:
+                    mu = h * uv / (r2 + eta2)
+                    pi_ij = -alpha * c0 * mu / (0.5 * (rhoi + rhoj))
+                    acc_x -= mj * pi_ij * f * ddx
+                    acc_y -= mj * pi_ij * f * ddy
+        ax[i] = acc_x + gx
+        ay[i] = acc_y + gy
+        dlogr[i] = div + dhc * diff / rhoi
+    return ax, ay, dlogr
+
+
+# --- Time integration: second-order predictor-corrector (midpoint) ---------------------------
+@njit(parallel=True, cache=True)
+def predict(kind, dt, x0, y0, u0, v0, l0, ax, ay, dl, x, y, u, v, logr):
+    """Half step with the rates at t^n:  q^{n+1/2} = q^n + dt/2 dq/dt(t^n)."""
+    half = 0.5 * dt
+    for i in prange(x.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        x[i] = x0[i] + half * u0[i]
+        y[i] = y0[i] + half * v0[i]
+        u[i] = u0[i] + half * ax[i]
+        v[i] = v0[i] + half * ay[i]
+        logr[i] = l0[i] + half * dl[i]
+
+
+@njit(parallel=True, cache=True)
+def correct(kind, dt, x0, y0, u0, v0, l0, ax, ay, dl, x, y, u, v, logr, xmin, ymin, xmax, ymax):
+    """Full step with the midpoint rates:  u^{n+1} = u^n + dt a^{n+1/2},
+    x^{n+1} = x^n + dt (u^n + u^{n+1})/2,  l^{n+1} = l^n + dt dl^{n+1/2}.
+    Fluid particles that leave the domain box become ESCAPED (frozen).  Returns the
+    number of non-finite values found (the caller stops the run if it is not zero)."""
+    bad = 0
+    for i in prange(x.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        un = u0[i] + dt * ax[i]
+        vn = v0[i] + dt * ay[i]
+        xn = x0[i] + 0.5 * dt * (u0[i] + un)
+        yn = y0[i] + 0.5 * dt * (v0[i] + vn)
+        ln = l0[i] + dt * dl[i]
+        u[i] = un
+        v[i] = vn
+        x[i] = xn
+        y[i] = yn
+        logr[i] = ln
+        if not (math.isfinite(xn) and math.isfinite(yn) and math.isfinite(un) and math.isfinite(vn)
+                and math.isfinite(ln)):
+            bad += 1
+        elif xn < xmin or xn > xmax or yn < ymin or yn > ymax:
+            kind[i] = ESCAPED
+            u[i] = 0.0
+            v[i] = 0.0
+    return bad
+
+
+@njit(cache=True)
+def step_limits(kind, u, v, ax, ay, logr):
+    """(max |u|, max |a|, max |rho/rho0 - 1|) over fluid particles."""
+    vmax2 = 0.0
+    amax2 = 0.0
+    emax = 0.0
+    for i in range(u.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        vmax2 = max(vmax2, u[i] * u[i] + v[i] * v[i])
+        amax2 = max(amax2, ax[i] * ax[i] + ay[i] * ay[i])
+        emax = max(emax, abs(math.expm1(logr[i])))
+    return math.sqrt(vmax2), math.sqrt(amax2), emax
+
+
+# --- Wall probes ------------------------------------------------------------------------------
+@njit(parallel=True, cache=True)
+def probe_pressure(px, py, x, y, kind, mass, logr, start, xmin, ymin, cell_size, ncx, ncy,
+                   h, gx, gy, rho0, b_tait, gamma, dry_fraction, out):
+    """Pressure at wall-surface points from the fluid particles around them.
+
+    p(x_p) = sum_f V_f W_pf [p_f + rho_f g.(x_p - x_f)] / sum_f V_f W_pf   (Shepard-normalised,
+    with the hydrostatic/acceleration extrapolation of Adami et al. 2012 for a fixed wall).
+    A point whose kernel-weighted liquid volume sum_f V_f W_pf is below ``dry_fraction``
+    times its value for a wetted flat wall (1/2) reads 0 Pa: it is dry.
+    """
+    support = 2.0 * h
+    s2 = support * support
+    for k in prange(px.shape[0]):
+        ix = int((px[k] - xmin) / cell_size)
+        iy = int((py[k] - ymin) / cell_size)
+        sw = 0.0
+        sp = 0.0
+        for jy in range(max(iy - 1, 0), min(iy + 2, ncy)):
+            for jx in range(max(ix - 1, 0), min(ix + 2, ncx)):
+                c = jy * ncx + jx
+                for j in range(start[c], start[c + 1]):
+                    if kind[j] != FLUID:
+                        continue
+                    ddx = px[k] - x[j]
+                    ddy = py[k] - y[j]
+                    r2 = ddx * ddx + ddy * ddy
+                    if r2 >= s2:
+                        continue
+                    rhoj = rho0 * math.exp(logr[j])
+                    pj = b_tait * math.expm1(gamma * logr[j])
+                    w = wendland_w(math.sqrt(r2), h) * mass[j] / rhoj
+                    sw += w
+                    sp += w * (pj + rhoj * (gx * ddx + gy * ddy))
+        out[k] = sp / sw if sw > 0.5 * dry_fraction else 0.0
+    return out

@@ -1,0 +1,302 @@
+"""The WCSPH solver's driver: particles from the scene, one predictor-corrector step, probes.
+
+Model (the paper's section 2): delta-SPH continuity in log-density form (eq. 3, 5),
+momentum with pressure and laminar viscosity (eq. 4), Tait equation of state (eq. 6),
+Wendland C2 kernel with h = h_over_d0 * d0 and support 2h, a second-order
+predictor-corrector.  Walls by fixed dummy particles (3 layers) with the generalised
+wall boundary condition of Adami, Hu & Adams (2012): their pressure is extrapolated
+from the fluid including the hydrostatic term, which keeps a sharp, gap-free wall and
+an accurate wall pressure without the ~h gap and noise of plain dynamic boundaries.
+
+The solver knows nothing about files, sweeps or schedules: the run loop
+(:mod:`wallimpact.runner`) asks it for a stable time step, advances it, and samples the
+wall.  State lives in flat NumPy arrays sorted by cell every step for memory locality.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..config import Config
+from ..errors import SimulationError
+from ..probes import ProbeSet
+from ..scene import Scene, Wall, points_in_polygon
+from . import kernels as K
+
+# Rows of the sortable float state.
+X, Y, U, V, LOGR, MASS = range(6)
+
+
+def fluid_particles(scene: Scene, d0: float, rho0: float, c0: float, gamma: float):
+    """Fluid particles on a square lattice of spacing d0 in every box, outside every wall.
+
+    Returns (x, y, u, v, logr, mass): the initial pressure is hydrostatic below each box's
+    top, p = rho0 g (y1 - y), and the density follows from the inverse Tait equation; each
+    particle's mass is its initial density times d0^2.
+    """
+    b_tait = c0 * c0 * rho0 / gamma
+    xs, ys, us, vs, ls = [], [], [], [], []
+    for box in scene.fluids:
+        nx = max(1, int(round((box.x1 - box.x0) / d0)))
+        ny = max(1, int(round((box.y1 - box.y0) / d0)))
+        gx = box.x0 + (np.arange(nx) + 0.5) * (box.x1 - box.x0) / nx
+        gy = box.y0 + (np.arange(ny) + 0.5) * (box.y1 - box.y0) / ny
+        xx, yy = np.meshgrid(gx, gy, indexing="xy")
+        xx, yy = xx.ravel(), yy.ravel()
+        p = rho0 * scene.gravity * (box.y1 - yy)
+        xs.append(xx)
+        ys.append(yy)
+        us.append(np.full(xx.size, box.u))
+        vs.append(np.full(xx.size, box.v))
+        ls.append(np.log1p(p / b_tait) / gamma)
+    x, y = np.concatenate(xs), np.concatenate(ys)
+    u, v, logr = np.concatenate(us), np.concatenate(vs), np.concatenate(ls)
+    keep = ~scene.in_solid(np.column_stack([x, y]), radius=-0.01 * d0) if scene.walls else np.ones(x.size, bool)
+    # Overlapping boxes: keep one particle per lattice site.
+    xy = np.column_stack([x, y])
+    if len(scene.fluids) > 1:
+        tree = cKDTree(xy)
+        for _, j in sorted(tree.query_pairs(0.5 * d0)):
+            keep[j] = False
+    x, y, u, v, logr = x[keep], y[keep], u[keep], v[keep], logr[keep]
+    mass = rho0 * np.exp(logr) * d0 * d0
+    return x, y, u, v, logr, mass
+
+
+def wall_particles(walls: tuple[Wall, ...], d0: float, n_layers: int) -> np.ndarray:
+    """Dummy particles filling the first ``n_layers`` * d0 of every wall's solid band.
+
+    Each straight segment gets ``n_layers`` rows parallel to its surface, at depths
+    (k + 1/2) d0, spaced ~d0 along it and extended past its ends; rows are clipped to the
+    solid band (made at least n_layers * d0 thick) and, where two segments' rows overlap
+    at a corner, points closer than 0.6 d0 to an earlier one are dropped.
+    """
+    out = []
+    for wall in walls:
+        band = Wall(wall.points, max(wall.thickness, n_layers * d0))
+        poly = band.solid_polygon()
+        pts = np.asarray(wall.points, float)
+        cand = []
+        for a, b in zip(pts[:-1], pts[1:]):
+            length = float(np.linalg.norm(b - a))
+            d = (b - a) / length
+            right = np.array([d[1], -d[0]])
+            n = max(1, int(round(length / d0)))
+            ds = length / n
+            s = (np.arange(-n_layers, n + n_layers) + 0.5) * ds
+            for k in range(n_layers):
+                depth = (k + 0.5) * d0
+                cand.append(a[None, :] + s[:, None] * d[None, :] + depth * right[None, :])
+        cand = np.vstack(cand)
+        inside = points_in_polygon(poly, cand, radius=-1e-9)
+        cand = cand[inside]
+        # Deduplicate in order: a point survives if no earlier survivor is within 0.6 d0.
+        tree = cKDTree(cand)
+        alive = np.ones(len(cand), bool)
+        for i, j in sorted(tree.query_pairs(0.6 * d0)):
+            if alive[i] and alive[j]:
+                alive[j] = False
+        out.append(cand[alive])
+    return np.vstack(out) if out else np.zeros((0, 2))
+
+
+class SPHSolver:
+    """Weakly-compressible delta-SPH on the scene; see the module docstring."""
+
+    name = "sph"
+    element_name = "n_particles"
+
+    def __init__(self, scene: Scene, config: Config, probes: ProbeSet):
+        f, s = config.fluid, config.sph
+        self.scene = scene
+        self.probes = probes
+        self.rho0, self.c0, self.gamma, self.nu = f.rho0, f.c0, f.gamma, f.nu
+        self.b_tait = f.c0 * f.c0 * f.rho0 / f.gamma
+        self.d0 = s.d0
+        self.h = s.h_over_d0 * s.d0
+        self.delta, self.alpha, self.cfl = s.delta, s.alpha, s.cfl
+        self.gx, self.gy = 0.0, -scene.gravity
+        self.dry_fraction = config.probes.dry_fraction
+        self.max_density_error = config.run.max_density_error
+        self.support = 2.0 * self.h
+        self.n_layers = int(math.ceil(self.support / self.d0 - 1e-9))
+
+        fx, fy, fu, fv, fl, fm = fluid_particles(scene, self.d0, self.rho0, self.c0, self.gamma)
+        wxy = wall_particles(scene.walls, self.d0, self.n_layers)
+        n_f, n_w = fx.size, len(wxy)
+        self.n_fluid, self.n_wall = n_f, n_w
+        n = n_f + n_w
+        self.state = np.zeros((6, n))
+        self.state[X] = np.concatenate([fx, wxy[:, 0]])
+        self.state[Y] = np.concatenate([fy, wxy[:, 1]])
+        self.state[U, :n_f] = fu
+        self.state[V, :n_f] = fv
+        self.state[LOGR, :n_f] = fl
+        self.state[MASS] = np.concatenate([fm, np.full(n_w, self.rho0 * self.d0 * self.d0)])
+        self.kind = np.concatenate([np.full(n_f, K.FLUID), np.full(n_w, K.WALL)]).astype(np.int8)
+        self.ids = np.arange(n, dtype=np.int64)
+        self._buffer = np.empty_like(self.state)
+        self.total_mass0 = float(fm.sum())
+
+        # The domain: the scene's bounds grown by one support so that wall particles fit.
+        xmin, ymin, xmax, ymax = scene.bounds
+        pad = self.support
+        self.escape_box = (xmin, ymin, xmax, ymax)
+        self.grid_origin = (min(xmin, self.state[X].min()) - pad, min(ymin, self.state[Y].min()) - pad)
+        top = (max(xmax, self.state[X].max()) + pad, max(ymax, self.state[Y].max()) + pad)
+        self.cell_size = self.support
+        self.ncx = int(math.ceil((top[0] - self.grid_origin[0]) / self.cell_size)) + 1
+        self.ncy = int(math.ceil((top[1] - self.grid_origin[1]) / self.cell_size)) + 1
+
+        self.width = s.max_neighbours
+        self.nbr = np.zeros((n, self.width), dtype=np.int32)
+        self.count = np.zeros(n, dtype=np.int64)
+        self.rho = np.full(n, self.rho0)
+        self.p = np.zeros(n)
+        self.uw = np.zeros(n)
+        self.vw = np.zeros(n)
+        self.ax = np.zeros(n)
+        self.ay = np.zeros(n)
+        self.dl = np.zeros(n)
+        self.saved = np.zeros((5, n))  # x0, y0, u0, v0, l0 at the start of a step
+        self.start = None
+        self.time = 0.0
+        self.n_steps = 0
+        self.timers = {"neighbours": 0.0, "forces": 0.0, "integration": 0.0, "probes": 0.0}
+        self._probe_out = np.zeros(len(probes))
+        self._rates_time = None
+        self._limits = (0.0, 0.0, 0.0)
+        self._prepare()
+
+    # --- the solver interface --------------------------------------------------------------
+    @property
+    def n_elements(self) -> int:
+        return self.n_fluid
+
+    def stable_dt(self) -> float:
+        """dt = min(cfl h/(c0 + max|u|), 0.25 sqrt(h/max|a|), 0.125 h^2/nu) at the current state."""
+        vmax, amax, _ = self._limits
+        dt = self.cfl * self.h / (self.c0 + vmax)
+        if amax > 0:
+            dt = min(dt, 0.25 * math.sqrt(self.h / amax))
+        if self.nu > 0:
+            dt = min(dt, 0.125 * self.h * self.h / self.nu)
+        return dt
+
+    def advance(self, dt: float) -> None:
+        """One predictor-corrector step of length dt (rates at t^n are already known)."""
+        st, sv = self.state, self.saved
+        t0 = time.perf_counter()
+        np.copyto(sv, st[:5])  # rows X, Y, U, V, LOGR
+        K.predict(self.kind, dt, sv[0], sv[1], sv[2], sv[3], sv[4], self.ax, self.ay, self.dl,
+                  st[X], st[Y], st[U], st[V], st[LOGR])
+        t1 = time.perf_counter()
+        self._rates()
+        t2 = time.perf_counter()
+        xmin, ymin, xmax, ymax = self.escape_box
+        bad = K.correct(self.kind, dt, sv[0], sv[1], sv[2], sv[3], sv[4], self.ax, self.ay, self.dl,
+                        st[X], st[Y], st[U], st[V], st[LOGR], xmin, ymin, xmax, ymax)
+        t3 = time.perf_counter()
+        self.time += dt
+        self.n_steps += 1
+        self.timers["integration"] += (t1 - t0) + (t3 - t2)
+        self.timers["forces"] += t2 - t1
+        if bad:
+            raise SimulationError(self.time, self.n_steps, f"{bad} particles have non-finite position, "
+                                  "velocity or density", "reduce sph.cfl or check the scene")
+        self._prepare()
+        if self._limits[2] > self.max_density_error:
+            raise SimulationError(self.time, self.n_steps,
+                                  f"max |rho/rho0 - 1| = {self._limits[2]:.3g} exceeds run.max_density_error "
+                                  f"= {self.max_density_error:g}",
+                                  f"reduce sph.cfl (now {self.cfl:g}) or raise fluid.c0 (now {self.c0:g} m/s)")
+
+    def wall_pressure(self) -> np.ndarray:
+        """Pressure [Pa] at every probe point at the current state."""
+        t0 = time.perf_counter()
+        st = self.state
+        K.probe_pressure(self.probes.xy[:, 0], self.probes.xy[:, 1], st[X], st[Y], self.kind, st[MASS],
+                         st[LOGR], self.start, self.grid_origin[0], self.grid_origin[1], self.cell_size,
+                         self.ncx, self.ncy, self.h, self.gx, self.gy, self.rho0, self.b_tait, self.gamma,
+                         self.dry_fraction, self._probe_out)
+        self.timers["probes"] += time.perf_counter() - t0
+        return self._probe_out
+
+    def diagnostics(self) -> dict:
+        """Total liquid mass (all fluid particles, escaped ones included), kinetic energy, density error."""
+        st = self.state
+        fluid = self.kind == K.FLUID
+        liquid = self.kind != K.WALL
+        ke = 0.5 * float(np.sum(st[MASS, fluid] * (st[U, fluid] ** 2 + st[V, fluid] ** 2)))
+        return {"mass": math.fsum(st[MASS, liquid]), "kinetic_energy": ke,
+                "max_density_error": float(self._limits[2]),
+                "n_escaped": int(np.sum(self.kind == K.ESCAPED)),
+                "n_in_walls": self.count_in_walls()}
+
+    def count_in_walls(self) -> int:
+        """Fluid particles that went through a wall: must stay 0.
+
+        A particle counts as through the wall when its centre lies more than d0 inside the
+        solid: behind the first row of wall particles (centres at d0/2) by more than half
+        their spacing, i.e. it has left the gap between that row's particles.  A fast,
+        isolated spray-tip particle skimming along a wall can graze the first row (seen: 0.52
+        d0 at -45 deg, 6 m/s, c0 = 120 m/s): its pressure is ~0, so the extrapolated wall
+        pressure cannot push it back until the continuity term compresses it.
+        """
+        fluid = self.kind == K.FLUID
+        if not self.scene.walls or not fluid.any():
+            return 0
+        xy = np.column_stack([self.state[X, fluid], self.state[Y, fluid]])
+        return int(np.sum(self.scene.in_solid(xy, radius=self.d0)))
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """Fluid particle fields (escaped particles left out), float32."""
+        fluid = self.kind == K.FLUID
+        st = self.state
+        return {"id": self.ids[fluid].astype(np.int32),
+                "x": st[X, fluid].astype(np.float32), "y": st[Y, fluid].astype(np.float32),
+                "u": st[U, fluid].astype(np.float32), "v": st[V, fluid].astype(np.float32),
+                "p": self.p[fluid].astype(np.float32), "rho": self.rho[fluid].astype(np.float32)}
+
+    def wall_geometry(self) -> dict[str, np.ndarray]:
+        wall = self.kind == K.WALL
+        return {"x": self.state[X, wall].astype(np.float32), "y": self.state[Y, wall].astype(np.float32)}
+
+    # --- internals ---------------------------------------------------------------------------
+    def _prepare(self) -> None:
+        """Sort by cell, rebuild the neighbour list, and evaluate the rates at the current state."""
+        t0 = time.perf_counter()
+        st = self.state
+        ox, oy = self.grid_origin
+        cell = K.assign_cells(st[X], st[Y], self.kind, ox, oy, self.cell_size, self.ncx, self.ncy)
+        order, self.start = K.counting_sort(cell, self.ncx * self.ncy + 1)
+        K.permute_rows(st, order, self._buffer)
+        self.state, self._buffer = self._buffer, self.state
+        self.kind = K.permute_int(self.kind, order)
+        self.ids = K.permute_int(self.ids, order)
+        st = self.state
+        while True:
+            mx = K.build_neighbours(st[X], st[Y], self.kind, self.start, ox, oy, self.cell_size, self.ncx,
+                                    self.ncy, self.support, self.nbr, self.count)
+            if mx <= self.width:
+                break
+            self.width = int(mx * 1.25) + 1
+            self.nbr = np.zeros((st.shape[1], self.width), dtype=np.int32)
+        self.timers["neighbours"] += time.perf_counter() - t0
+        t1 = time.perf_counter()
+        self._rates()
+        self.timers["forces"] += time.perf_counter() - t1
+        self._limits = K.step_limits(self.kind, st[U], st[V], self.ax, self.ay, st[LOGR])
+
+    def _rates(self) -> None:
+        st = self.state
+        K.equation_of_state(st[LOGR], self.kind, self.rho0, self.b_tait, self.gamma, self.rho, self.p)
+        K.wall_extrapolation(st[X], st[Y], st[U], st[V], self.kind, self.nbr, self.count, self.rho, self.p,
+                             self.uw, self.vw, self.h, self.gx, self.gy, self.rho0, self.b_tait, self.gamma)
+        K.fluid_rates(st[X], st[Y], st[U], st[V], st[MASS], self.kind, self.nbr, self.count, self.rho, self.p,
+                      self.uw, self.vw, self.h, self.c0, self.rho0, self.delta, self.nu, self.alpha,
+                      self.gx, self.gy, self.ax, self.ay, self.dl)
