@@ -53,8 +53,8 @@ sph:
   h_over_d0: 1.3
   # delta-SPH density-diffusion coefficient (paper's xi). Allowed: a number in [0, 1].
   delta: 0.1
-  # Monaghan artificial viscosity coefficient (0: laminar only, as the paper). Allowed: a number in [0, 1].
-  alpha: 0.0
+  # Monaghan artificial viscosity coefficient (0: laminar only; with 0 the thin run-up jet goes unstable at c0 = 1400 m/s). Allowed: a number in [0, 1].
+  alpha: 0.02
   # Acoustic Courant number: dt = cfl * h / (c0 + max|u|). Allowed: a number in (0, 1].
   cfl: 0.25
   # Neighbour-list width per particle (grown automatically). Allowed: an integer in [16, 1024].

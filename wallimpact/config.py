@@ -111,8 +111,8 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         Field("h_over_d0", "float", 1.3, "Smoothing length over spacing (paper: 1.3); support is 2h.",
               "", 1.0, 2.0),
         Field("delta", "float", 0.1, "delta-SPH density-diffusion coefficient (paper's xi).", "", 0.0, 1.0),
-        Field("alpha", "float", 0.0, "Monaghan artificial viscosity coefficient (0: laminar only, "
-              "as the paper).", "", 0.0, 1.0),
+        Field("alpha", "float", 0.02, "Monaghan artificial viscosity coefficient (0: laminar only; "
+              "with 0 the thin run-up jet goes unstable at c0 = 1400 m/s).", "", 0.0, 1.0),
         Field("cfl", "float", 0.25, "Acoustic Courant number: dt = cfl * h / (c0 + max|u|).", "",
               0.0, 1.0, lo_open=True),
         Field("max_neighbours", "int", 64, "Neighbour-list width per particle (grown automatically).",
