@@ -5,12 +5,12 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run test test-slow bench lint clean
+.PHONY: install run table1 table1-paper report test test-slow bench lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test]'
+	$(BIN)/python -m pip install -q -e '.[test,dask]'
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -18,6 +18,14 @@ install: $(STAMP)
 ## The main job for now: the paper's scene, one case (configs/quickstart.yaml).
 run: $(STAMP)
 	$(BIN)/wallimpact run --config configs/quickstart.yaml --out results/runs
+
+## The main job: the paper's 114 cases (Table 1, Figure 7) at the default resolution.
+table1: $(STAMP)
+	$(BIN)/wallimpact sweep configs/table1.yaml --out results
+
+## The same at the paper's resolution (days of CPU on 2 cores).
+table1-paper: $(STAMP)
+	$(BIN)/wallimpact sweep configs/table1_paper.yaml --out results
 
 ## The test suite (coarse verification cases; a few minutes on 2 cores).
 test: $(STAMP)

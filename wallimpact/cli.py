@@ -88,6 +88,58 @@ def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads):
 
 
 @main.command()
+@click.argument("config_file", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", default="results", show_default=True, type=click.Path(file_okay=False),
+              help="Results root: cases go to OUT/<name>/cases/<id>.h5.")
+@click.option("--jobs", type=int, default=None, help="Cases run at once (default: the number of cores).")
+@click.option("--force", is_flag=True, help="Rerun every case, complete or not.")
+@click.option("--executor", type=click.Choice(["local", "dask"]), default="local", show_default=True)
+@click.option("--scheduler", default=None, help="Dask scheduler address (with --executor dask).")
+@click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE", help="Override a key in every case.")
+@click.option("--definition", default="quasi_static", show_default=True,
+              type=click.Choice(["quasi_static", "instantaneous"]), help="Peak compared with the paper.")
+def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definition):
+    """Run every case of a config's sweep: section (resumable), then the report.
+
+    Example:  wallimpact sweep configs/table1.yaml --jobs 2
+    """
+    from .report import make_report
+    from .sweep import run_sweep
+    if jobs is not None and jobs < 1:
+        _fail(f"--jobs: {jobs} is not allowed; expected an integer >= 1", EXIT_BAD_INPUT)
+    try:
+        tree = load_yaml(config_file)
+        overrides = dict(parse_set(s) for s in sets)
+        status = run_sweep(tree, out=out_dir, jobs=jobs, force=force, executor=executor, scheduler=scheduler,
+                           overrides=overrides, echo=lambda m: click.echo(m, err=True))
+    except ConfigError as exc:
+        _fail(str(exc), EXIT_BAD_INPUT)
+    except KeyboardInterrupt:
+        _fail("interrupted; complete cases are kept, run the same command again to resume", 130)
+    if status["n_complete"]:
+        make_report(status["root"], definition=definition, echo=click.echo)
+    click.echo(f"sweep {status['name']}: {status['n_complete']} of {status['n_cases']} cases complete, "
+               f"{status['n_failed']} failed; results in {status['root']}")
+    sys.exit(0 if status["n_failed"] == 0 else 1)
+
+
+@main.command()
+@click.argument("root", type=click.Path(file_okay=False, exists=True))
+@click.option("--definition", default="quasi_static", show_default=True,
+              type=click.Choice(["quasi_static", "instantaneous"]), help="Peak compared with the paper.")
+def report(root, definition):
+    """Regenerate a sweep's tables, Figure 7 and summary from its HDF5 files.
+
+    Example:  wallimpact report results/table1
+    """
+    from .report import make_report
+    try:
+        make_report(root, definition=definition, echo=click.echo)
+    except FileNotFoundError as exc:
+        _fail(str(exc), EXIT_BAD_INPUT)
+
+
+@main.command()
 def defaults():
     """Print the default configuration with every key's meaning, unit and range.
 

@@ -1,0 +1,29 @@
+# The paper's study (Viccione, Bovolin & Pugliese Carratelli, section 5, Table 1 and Figure 7):
+# 19 wall angles from +45 to -45 deg every 5 deg, v0 = 2, 4, 6 m/s, both solvers: 114 cases.
+#
+# Default resolution (make table1), chosen to finish well under an hour on 2 cores:
+#   SPH d0 = 0.02 m (5,000 particles; the paper: 0.005 m, 80,000), VOF dx = 0.02 m (the paper's
+#   Flow3D: 0.01 m), c0 = 120 m/s = 20 x the largest speed (the usual numerical choice; the
+#   paper: 1400 m/s), t_end = 0.3 s.  With c0 = 120 m/s the acoustic phase lasts ~h0/c0 = 4 ms,
+#   so the quasi-static window is 20 ms.  The paper's resolution: configs/table1_paper.yaml.
+name: table1
+scene:
+  kind: wall_impact
+  length: 4.0
+  h0: 0.5
+fluid:
+  c0: 120.0
+sph:
+  d0: 0.02
+vof:
+  dx: 0.02
+probes:
+  spacing: 0.01
+  qs_window: 0.02
+run:
+  t_end: 0.3
+  sample_dt: 0.0002
+sweep:
+  solver: [sph, vof]
+  scene.v0: [2.0, 4.0, 6.0]
+  scene.angle_deg: [45, 40, 35, 30, 25, 20, 15, 10, 5, 0, -5, -10, -15, -20, -25, -30, -35, -40, -45]

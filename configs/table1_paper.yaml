@@ -1,0 +1,23 @@
+# The paper's study at the paper's resolution: SPH d0 = 0.005 m (80,000 particles), VOF
+# dx = 0.01 m, c0 = 1400 m/s.  114 cases; each SPH case costs ~2 h on 2 cores.
+name: table1_paper
+scene:
+  kind: wall_impact
+  length: 4.0
+  h0: 0.5
+fluid:
+  c0: 1400.0
+sph:
+  d0: 0.005
+vof:
+  dx: 0.01
+probes:
+  spacing: 0.005
+  qs_window: 0.005
+run:
+  t_end: 0.3
+  sample_dt: 0.0001
+sweep:
+  solver: [sph, vof]
+  scene.v0: [2.0, 4.0, 6.0]
+  scene.angle_deg: [45, 40, 35, 30, 25, 20, 15, 10, 5, 0, -5, -10, -15, -20, -25, -30, -35, -40, -45]

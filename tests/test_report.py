@@ -1,0 +1,64 @@
+"""Reports from a synthetic set of case files reproduce known numbers (no solver runs)."""
+
+import json
+
+import numpy as np
+import pandas as pd
+
+from wallimpact.output import CaseWriter
+from wallimpact.report import linear_fit, make_report, paper_table
+
+
+def _fake_case(root, solver, v0, angle, qs, peak):
+    w = CaseWriter(root / "cases" / f"{solver}_v{v0:g}_a{angle:+g}.h5")
+    attrs = {"solver": solver, "angle_deg": float(angle), "v0": float(v0), "peak_pressure_pa": peak,
+             "peak_time_s": 0.01, "peak_position_m": 0.1, "quasi_static_peak_pa": qs, "peak_force_n_per_m": 1.0,
+             "impulse_n_s_per_m": 2.0, "n_steps": 10, "wall_time_s": 1.0, "cpu_time_s": 1.0, "config_hash": "x",
+             "n_particles" if solver == "sph" else "n_cells": 100}
+    w.finish(attrs, {"wall": {"s": np.zeros(3)}})
+
+
+def test_report_reproduces_known_ratios_and_fits(tmp_path):
+    paper = paper_table()
+    for _, r in paper.iterrows():
+        solver = "sph" if r.solver == "SPH" else "vof"
+        # ours = 1.1 x the paper's same-method value; instantaneous peak = 10 x that.
+        _fake_case(tmp_path, solver, r.v0_m_s, r.angle_deg, 1.1 * r.max_pressure_pa, 11 * r.max_pressure_pa)
+    # An incomplete file next to them must be ignored.
+    (tmp_path / "cases" / "sph_v9_a+0.h5").write_bytes(b"not an hdf5 file")
+    summary = make_report(tmp_path, echo=lambda m: None)
+    assert summary["n_cases"] == 114
+    for v0 in (2, 4, 6):
+        e = summary["agreement"][f"v0={v0}"]
+        for solver, name in (("sph", "SPH"), ("vof", "Flow3D")):
+            assert abs(e[solver]["median_abs_rel_diff_vs_paper"] - 0.1) < 1e-12
+            assert abs(e[solver]["max_abs_rel_diff_vs_paper"] - 0.1) < 1e-12
+            # Scaling by 1.1 scales the slope by 1.1 and leaves R^2 unchanged.
+            assert abs(e[solver]["slope_pa_per_deg"] - 1.1 * e[f"paper_{name}_slope_pa_per_deg"]) < 1e-6
+            assert abs(e[solver]["r2_linear"] - e[f"paper_{name}_r2_linear"]) < 1e-12
+            assert e[solver]["rises_from_plus45_to_minus45"] is True
+        # SPH/VOF of ours equals the paper's SPH/Flow3D ratio, so their medians agree.
+        assert abs(e["median_abs_sph_over_vof_minus_1"] - e["paper_median_abs_sph_over_flow3d_minus_1"]) < 1e-12
+    # The paper's own numbers quoted in the issue: median SPH-vs-Flow3D 7%, 15%, 14%; R^2 0.93-0.98.
+    a = summary["agreement"]
+    assert [round(a[f"v0={v}"]["paper_median_abs_sph_over_flow3d_minus_1"], 2) for v in (2, 4, 6)] == [0.07, 0.15, 0.14]
+    r2 = [a[f"v0={v}"][f"paper_{n}_r2_linear"] for v in (2, 4, 6) for n in ("SPH", "Flow3D")]
+    assert 0.92 < min(r2) and max(r2) < 0.99
+    wide = pd.read_csv(tmp_path / "table1.csv")
+    assert list(wide.columns[:4]) == ["solver", "v0", "+45", "+40"] and len(wide) == 6
+    assert abs(wide.loc[(wide.solver == "sph") & (wide.v0 == 2), "+45"].item() - 1.1 * 8145) < 0.1
+    vs = pd.read_csv(tmp_path / "table1_vs_paper.csv")
+    assert set(vs.definition) == {"quasi_static"} and np.allclose(vs.ratio_to_paper_same_method, 1.1)
+    fig = pd.read_csv(tmp_path / "figure7.csv")
+    assert set(fig.series) == {"wallimpact_sph", "wallimpact_vof", "paper_SPH", "paper_Flow3D"}
+    assert (tmp_path / "figure7.png").stat().st_size > 0 and (tmp_path / "figure7.pdf").stat().st_size > 0
+    assert json.loads((tmp_path / "summary.json").read_text())["definition"] == "quasi_static"
+    # The other named definition compares the instantaneous peak.
+    s2 = make_report(tmp_path, definition="instantaneous", echo=lambda m: None)
+    assert abs(s2["agreement"]["v0=2"]["sph"]["median_abs_rel_diff_vs_paper"] - 10.0) < 1e-12
+
+
+def test_linear_fit_exact_line():
+    x = np.arange(-45, 50, 5.0)
+    slope, r2 = linear_fit(x, 3.0 - 2.0 * x)
+    assert abs(slope + 2.0) < 1e-12 and abs(r2 - 1.0) < 1e-12

@@ -1,0 +1,222 @@
+"""Reports of a sweep, regenerated from its HDF5 files alone (a report never runs a solver).
+
+``wallimpact report results/<name>`` writes, beside the cases:
+
+* ``table1_long.csv``   one row a case: parameters and every summary value;
+* ``table1.csv``        the paper's layout: rows solver x v0, columns the angles;
+* ``table1_vs_paper.csv`` one row a case: ours (the stated peak definition) against the
+  paper's SPH and Flow3D values, and the ratios;
+* ``figure7.png/.pdf/.csv`` maximum pressure against angle, a panel per v0, both solvers,
+  the paper's values as markers;
+* ``summary.json``      agreement per v0 and solver (median and max |ours/paper - 1|, median
+  |SPH/VOF - 1|), the slope and R^2 of a linear fit against angle, and whether the peak
+  rises from +45 to -45 deg as in the paper.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from importlib import resources
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pandas as pd
+import yaml
+
+# Named peak definitions a report can compare with the paper (part 4 measures which fits).
+DEFINITIONS = {
+    "quasi_static": ("quasi_static_peak_pa", "max of the 5 ms (probes.qs_window) running median of each point's "
+                     "pressure: the load after the acoustic phase"),
+    "instantaneous": ("peak_pressure_pa", "max over wall points and every time step of the point pressure"),
+}
+DEFAULT_DEFINITION = "quasi_static"
+PAPER_SOLVER = {"sph": "SPH", "vof": "Flow3D"}  # the paper's method each of ours is the counterpart of
+
+LONG_COLUMNS = ["case", "solver", "angle_deg", "v0", "peak_pressure_pa", "peak_time_s", "peak_position_m",
+                "quasi_static_peak_pa", "peak_force_n_per_m", "impulse_n_s_per_m", "n_steps", "n_particles",
+                "n_cells", "wall_time_s", "cpu_time_s", "config_hash"]
+
+
+def paper_table() -> pd.DataFrame:
+    """The paper's Table 1 (package data, with its citation in the file's first line)."""
+    with resources.files("wallimpact.data").joinpath("paper_table1.csv").open() as f:
+        return pd.read_csv(f, comment="#")
+
+
+def load_cases(root: str | Path) -> pd.DataFrame:
+    """One row per complete case file under root/cases (incomplete or foreign files are skipped)."""
+    rows = []
+    for path in sorted(Path(root, "cases").glob("*.h5")):
+        try:
+            with h5py.File(path, "r") as f:
+                attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items()}
+        except OSError:
+            continue
+        if attrs.get("status") != "complete":
+            continue
+        row = {"case": path.stem}
+        for key in LONG_COLUMNS[1:]:
+            row[key] = attrs.get(key, np.nan)
+        rows.append(row)
+    return pd.DataFrame(rows, columns=LONG_COLUMNS)
+
+
+def _atomic_csv(df: pd.DataFrame, path: Path, **kw):
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    df.to_csv(tmp, **kw)
+    os.replace(tmp, path)
+
+
+def _atomic_json(data, path: Path):
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(json.dumps(data, indent=2, default=float) + "\n")
+    os.replace(tmp, path)
+
+
+def compare_with_paper(cases: pd.DataFrame, definition: str = DEFAULT_DEFINITION) -> pd.DataFrame:
+    column = DEFINITIONS[definition][0]
+    paper = paper_table().pivot_table(index=["v0_m_s", "angle_deg"], columns="solver", values="max_pressure_pa")
+    rows = []
+    for _, c in cases.iterrows():
+        key = (float(c.v0), float(c.angle_deg))
+        p_sph = paper.loc[key, "SPH"] if key in paper.index else np.nan
+        p_f3d = paper.loc[key, "Flow3D"] if key in paper.index else np.nan
+        ours = float(c[column])
+        same = p_sph if c.solver == "sph" else p_f3d
+        rows.append({"solver": c.solver, "angle_deg": c.angle_deg, "v0": c.v0, "definition": definition,
+                     "ours_pa": ours, "paper_sph_pa": p_sph, "paper_flow3d_pa": p_f3d,
+                     "ratio_to_paper_sph": ours / p_sph, "ratio_to_paper_flow3d": ours / p_f3d,
+                     "ratio_to_paper_same_method": ours / same})
+    return pd.DataFrame(rows).sort_values(["solver", "v0", "angle_deg"], ascending=[True, True, False])
+
+
+def linear_fit(angle: np.ndarray, value: np.ndarray) -> tuple[float, float]:
+    """Slope [Pa/deg] and R^2 of a least-squares line value = a + slope * angle."""
+    if len(angle) < 3:
+        return float("nan"), float("nan")
+    slope, intercept = np.polyfit(angle, value, 1)
+    fit = intercept + slope * angle
+    ss_res = float(np.sum((value - fit) ** 2))
+    ss_tot = float(np.sum((value - value.mean()) ** 2))
+    return float(slope), (1.0 - ss_res / ss_tot) if ss_tot > 0 else float("nan")
+
+
+def agreement(vs: pd.DataFrame) -> dict:
+    """Per v0 and solver: agreement with the paper, SPH-vs-VOF spread, the angle trend."""
+    out = {}
+    for (solver, v0), g in vs.groupby(["solver", "v0"]):
+        err = np.abs(g.ratio_to_paper_same_method - 1.0)
+        slope, r2 = linear_fit(g.angle_deg.to_numpy(float), g.ours_pa.to_numpy(float))
+        out.setdefault(f"v0={v0:g}", {})[solver] = {
+            "n_cases": int(len(g)),
+            "median_abs_rel_diff_vs_paper": float(np.nanmedian(err)) if len(g) else None,
+            "max_abs_rel_diff_vs_paper": float(np.nanmax(err)) if len(g) else None,
+            "slope_pa_per_deg": slope, "r2_linear": r2,
+            "rises_from_plus45_to_minus45": bool(slope < 0) if np.isfinite(slope) else None,
+        }
+    both = vs.pivot_table(index=["v0", "angle_deg"], columns="solver", values="ours_pa")
+    if {"sph", "vof"} <= set(both.columns):
+        for v0, g in both.groupby(level=0):
+            out.setdefault(f"v0={v0:g}", {})["median_abs_sph_over_vof_minus_1"] = float(
+                np.nanmedian(np.abs(g["sph"] / g["vof"] - 1)))
+    paper = paper_table()
+    for v0, g in paper.groupby("v0_m_s"):
+        piv = g.pivot_table(index="angle_deg", columns="solver", values="max_pressure_pa")
+        entry = out.setdefault(f"v0={v0:g}", {})
+        entry["paper_median_abs_sph_over_flow3d_minus_1"] = float(np.median(np.abs(piv.SPH / piv.Flow3D - 1)))
+        for name in ("SPH", "Flow3D"):
+            s, r2 = linear_fit(piv.index.to_numpy(float), piv[name].to_numpy(float))
+            entry[f"paper_{name}_slope_pa_per_deg"], entry[f"paper_{name}_r2_linear"] = s, r2
+    return out
+
+
+def figure7(vs: pd.DataFrame, root: Path) -> pd.DataFrame:
+    """Figure 7: maximum pressure against angle, a panel per v0; returns the plotted numbers."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paper = paper_table()
+    v0s = sorted(set(vs.v0.astype(float)) | set(paper.v0_m_s.astype(float)))
+    v0s = [v for v in v0s if v in set(vs.v0.astype(float))] or v0s
+    fig, axes = plt.subplots(1, len(v0s), figsize=(4.2 * len(v0s), 3.8), squeeze=False)
+    rows = []
+    definition = vs.definition.iloc[0] if len(vs) else DEFAULT_DEFINITION
+    for ax, v0 in zip(axes[0], v0s):
+        for solver, style in (("sph", "-"), ("vof", "--")):
+            g = vs[(vs.solver == solver) & (vs.v0 == v0)].sort_values("angle_deg")
+            if len(g):
+                ax.plot(g.angle_deg, g.ours_pa / 1e3, style, lw=1.6, label=f"wallimpact {solver.upper()}")
+                rows += [{"series": f"wallimpact_{solver}", "v0": v0, "angle_deg": a, "pressure_pa": p}
+                         for a, p in zip(g.angle_deg, g.ours_pa)]
+        for name, marker in (("SPH", "o"), ("Flow3D", "s")):
+            g = paper[(paper.solver == name) & (paper.v0_m_s == v0)].sort_values("angle_deg")
+            ax.plot(g.angle_deg, g.max_pressure_pa / 1e3, marker, ms=4, mfc="none", label=f"paper {name}")
+            rows += [{"series": f"paper_{name}", "v0": v0, "angle_deg": a, "pressure_pa": p}
+                     for a, p in zip(g.angle_deg, g.max_pressure_pa)]
+        ax.set_title(f"v0 = {v0:g} m/s")
+        ax.set_xlabel("wall angle α [deg]")
+        ax.set_ylabel("maximum wall pressure [kPa]")
+        ax.set_xlim(47, -47)
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(f"Figure 7: maximum wall pressure ({definition} peak)", fontsize=10)
+    fig.tight_layout()
+    for ext in ("png", "pdf"):
+        path = root / f"figure7.{ext}"
+        tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.{ext}")
+        fig.savefig(tmp, dpi=150)
+        os.replace(tmp, path)
+    plt.close(fig)
+    data = pd.DataFrame(rows)
+    _atomic_csv(data, root / "figure7.csv", index=False)
+    return data
+
+
+def make_report(root: str | Path, definition: str = DEFAULT_DEFINITION, echo=print) -> dict:
+    """Write every report file of the sweep at root; return the summary."""
+    if definition not in DEFINITIONS:
+        raise ValueError(f"definition: {definition!r} is not allowed; expected one of {', '.join(DEFINITIONS)}")
+    root = Path(root)
+    cases = load_cases(root)
+    if cases.empty:
+        raise FileNotFoundError(f"{root}: no complete case files under {root / 'cases'}")
+    cases = cases.sort_values(["solver", "v0", "angle_deg"], ascending=[True, True, False])
+    _atomic_csv(cases, root / "table1_long.csv", index=False)
+    column = DEFINITIONS[definition][0]
+    wide = cases.pivot_table(index=["solver", "v0"], columns="angle_deg", values=column)
+    wide = wide[sorted(wide.columns, reverse=True)]
+    wide.columns = [f"{a:+g}" for a in wide.columns]
+    _atomic_csv(wide.round(1), root / "table1.csv")
+    vs = compare_with_paper(cases, definition)
+    _atomic_csv(vs, root / "table1_vs_paper.csv", index=False)
+    figure7(vs, root)
+    summary = {"definition": definition, "definition_text": DEFINITIONS[definition][1],
+               "n_cases": int(len(cases)), "agreement": agreement(vs)}
+    _atomic_json(summary, root / "summary.json")
+    echo(format_summary(summary))
+    return summary
+
+
+def format_summary(summary: dict) -> str:
+    lines = [f"compared with the paper's Table 1 using the {summary['definition']} peak "
+             f"({summary['n_cases']} cases):"]
+    for v0, entry in summary["agreement"].items():
+        for solver in ("sph", "vof"):
+            if solver not in entry:
+                continue
+            e = entry[solver]
+            lines.append(f"  {v0:7s} {solver}: median |ours/paper-1| {e['median_abs_rel_diff_vs_paper']:.0%}, "
+                         f"max {e['max_abs_rel_diff_vs_paper']:.0%}; slope {e['slope_pa_per_deg']:.0f} Pa/deg, "
+                         f"R2 {e['r2_linear']:.2f}; rises toward -45 deg: {e['rises_from_plus45_to_minus45']}")
+        if "median_abs_sph_over_vof_minus_1" in entry:
+            lines.append(f"  {v0:7s} median |SPH/VOF-1| {entry['median_abs_sph_over_vof_minus_1']:.0%} "
+                         f"(paper: {entry['paper_median_abs_sph_over_flow3d_minus_1']:.0%})")
+    return "\n".join(lines)
+
+
+def load_sweep_config(path: str | Path) -> dict:
+    with open(path) as f:
+        return yaml.safe_load(f) or {}

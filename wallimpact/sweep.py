@@ -1,0 +1,305 @@
+"""The sweep runner: a config's ``sweep:`` section expanded into cases, run resumably.
+
+``sweep:`` maps config paths to lists, e.g. ``scene.angle_deg: [45, 40, ...]``,
+``scene.v0: [2, 4, 6]``, ``solver: [sph, vof]``; the cases are their product.  Each case
+has a stable id built from its swept values and the hash of its resolved config; its
+result is ``<out>/<name>/cases/<id>.h5``.  A case is *complete* when that file exists,
+says ``status = complete`` and carries the same config hash: re-running a sweep skips
+complete cases and reruns missing, failed or changed ones, so an interrupted sweep
+resumes where it stopped.  Files are only ever renamed into place when complete (see
+:mod:`wallimpact.output`), so a partial file is never mistaken for a result.
+
+Cases run in parallel in worker processes (local) or on a Dask cluster; the solver
+never knows it is part of a sweep.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import json
+import math
+import os
+import re
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+
+from .config import Config, ConfigError, _set_dotted, resolve
+
+SHORT = {"solver": "", "scene.angle_deg": "a", "scene.v0": "v"}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One point of a sweep."""
+
+    id: str
+    params: dict  # swept key -> value
+    config: Config
+
+    @property
+    def hash(self) -> str:
+        return self.config.hash()
+
+
+def _slug(key: str, value) -> str:
+    if key in SHORT:
+        prefix = SHORT[key]
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            text = f"{value:+g}" if key == "scene.angle_deg" else f"{value:g}"
+        else:
+            text = str(value)
+        return prefix + text
+    text = f"{value:g}" if isinstance(value, float) else str(value)
+    return f"{key.split('.')[-1]}{text}"
+
+
+def case_id(params: dict) -> str:
+    """Stable, filesystem-safe id from the swept values, e.g. ``sph_a+45_v2``."""
+    raw = "_".join(_slug(k, v) for k, v in params.items())
+    return re.sub(r"[^A-Za-z0-9_.+-]", "-", raw) or "case"
+
+
+def expand(tree: dict, overrides: dict | None = None) -> tuple[str, list[Case]]:
+    """The sweep's name and its cases, each validated (errors name the sweep key)."""
+    tree = copy.deepcopy(tree)
+    sweep = tree.pop("sweep", None) or {}
+    if not isinstance(sweep, dict):
+        raise ConfigError(f"sweep: {sweep!r} is not allowed; expected a mapping of config paths to lists")
+    for key, values in sweep.items():
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"sweep.{key}: {values!r} is not allowed; expected a non-empty list of values")
+    base = resolve(tree, overrides)  # validates everything that is not swept
+    keys = list(sweep)
+    cases, seen = [], set()
+    for combo in itertools.product(*(sweep[k] for k in keys)):
+        params = dict(zip(keys, combo))
+        case_tree = base.as_dict()
+        for k, v in params.items():
+            _set_dotted(case_tree, k, v)
+        try:
+            cfg = resolve(case_tree)
+        except ConfigError as exc:
+            raise ConfigError(f"sweep case {params}: {exc}") from None
+        cid = case_id(params)
+        if cid in seen:
+            raise ConfigError(f"sweep: two cases share the id {cid!r}; make the swept values distinct")
+        seen.add(cid)
+        cases.append(Case(cid, params, cfg))
+    return base.name, cases
+
+
+def is_complete(path: Path, config_hash: str) -> bool:
+    """A result file is complete when it opens, says complete, and matches the config hash."""
+    if not path.exists():
+        return False
+    try:
+        with h5py.File(path, "r") as f:
+            return f.attrs.get("status") == "complete" and f.attrs.get("config_hash") == config_hash
+    except OSError:
+        return False
+
+
+def run_one(config_tree: dict, path: str, threads: int | None = None) -> dict:
+    """Run one case in this process (the unit of work sent to a worker or a Dask cluster)."""
+    if threads is not None:
+        import numba
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    from .errors import SimulationError
+    from .runner import run_case
+    t0 = time.perf_counter()
+    try:
+        cfg = resolve(config_tree)
+        summary = run_case(cfg, out_dir=None, path=path, progress=False)
+        summary.pop("scene_decisions", None)
+        return {"status": "complete", "summary": summary, "wall_time_s": time.perf_counter() - t0}
+    except SimulationError as exc:
+        return {"status": "failed", "error": str(exc), "wall_time_s": time.perf_counter() - t0}
+    except Exception as exc:  # noqa: BLE001 - one failing case must not stop the sweep
+        return {"status": "failed", "error": f"{type(exc).__name__}: {exc}", "wall_time_s": time.perf_counter() - t0}
+
+
+def _worker_init(threads: int):
+    os.environ["NUMBA_NUM_THREADS"] = str(threads)
+
+
+class SweepLog:
+    """Append-only JSON-lines log of the sweep's events (results/<name>/sweep.log)."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def write(self, **event):
+        event["time"] = time.strftime("%Y-%m-%dT%H:%M:%S")
+        with open(self.path, "a") as f:
+            f.write(json.dumps(event) + "\n")
+
+
+class SweepProgress:
+    """cases done / running / failed and an ETA from the finished cases' mean wall time."""
+
+    def __init__(self, total: int, jobs: int, enabled: bool | None = None, stream=None):
+        import sys
+        self.stream = stream or sys.stderr
+        self.enabled = self.stream.isatty() if enabled is None else enabled
+        self.total, self.jobs = total, jobs
+        self.done = self.failed = self.running = 0
+        self.t0 = time.perf_counter()
+
+    def show(self):
+        if not self.enabled:
+            return
+        finished = self.done + self.failed
+        elapsed = time.perf_counter() - self.t0
+        eta = "?"
+        if finished:
+            left = self.total - finished
+            seconds = elapsed / finished * left
+            eta = f"{int(seconds // 60)}m{int(seconds % 60):02d}s"
+        self.stream.write(f"\r  cases: {self.done} done, {self.running} running, {self.failed} failed, "
+                          f"{self.total - finished - self.running} waiting of {self.total}; ETA {eta}   ")
+        self.stream.flush()
+
+    def close(self):
+        if self.enabled:
+            self.stream.write("\n")
+
+
+def prepare_dir(out: Path, name: str) -> Path:
+    """results/<name>/cases, with stale temporary files of dead processes removed."""
+    root = out / name
+    cases = root / "cases"
+    cases.mkdir(parents=True, exist_ok=True)
+    for tmp in cases.glob(".*.tmp-*"):
+        pid = tmp.name.rsplit("-", 1)[-1]
+        if not pid.isdigit() or not _alive(int(pid)):
+            tmp.unlink(missing_ok=True)
+    return root
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def run_sweep(tree: dict, out: str | Path = "results", jobs: int | None = None, force: bool = False,
+              executor: str = "local", scheduler: str | None = None, overrides: dict | None = None,
+              progress: bool | None = None, echo=print) -> dict:
+    """Run every case of a sweep that is not already complete; return the sweep's status."""
+    name, cases = expand(tree, overrides)
+    root = prepare_dir(Path(out), name)
+    log = SweepLog(root / "sweep.log")
+    cores = os.cpu_count() or 1
+    jobs = max(1, min(jobs or cores, len(cases)))
+    threads = max(1, cores // jobs)
+    todo, skipped = [], []
+    for case in cases:
+        path = root / "cases" / f"{case.id}.h5"
+        if not force and is_complete(path, case.hash):
+            skipped.append(case.id)
+        else:
+            todo.append((case, path))
+    echo(f"sweep {name}: {len(cases)} cases, {len(skipped)} already complete, {len(todo)} to run "
+         f"({executor}, {jobs} job(s) x {threads} thread(s))")
+    log.write(event="start", name=name, cases=len(cases), skipped=len(skipped), to_run=len(todo), executor=executor,
+              jobs=jobs, threads=threads)
+    results = {cid: {"status": "complete", "skipped": True} for cid in skipped}
+    bar = SweepProgress(len(todo), jobs, enabled=progress)
+
+    def record(case, res):
+        results[case.id] = res
+        if res["status"] == "complete":
+            bar.done += 1
+            log.write(event="complete", case=case.id, hash=case.hash, wall_time_s=res["wall_time_s"],
+                      peak_pressure_pa=res["summary"]["peak_pressure_pa"])
+        else:
+            bar.failed += 1
+            log.write(event="failed", case=case.id, hash=case.hash, error=res["error"])
+            echo(f"  case {case.id} failed: {res['error']}")
+        bar.running = min(bar.jobs, bar.total - bar.done - bar.failed)
+        bar.show()
+
+    try:
+        if not todo:
+            pass
+        elif executor == "dask":
+            _run_dask(todo, scheduler, record, bar)
+        else:
+            _run_local(todo, jobs, threads, record, bar)
+    except KeyboardInterrupt:
+        bar.close()
+        log.write(event="interrupted")
+        echo("sweep interrupted: complete cases are kept; run the same command again to resume")
+        raise
+    bar.close()
+    failed = {cid: r["error"] for cid, r in results.items() if r["status"] != "complete"}
+    status = {"name": name, "n_cases": len(cases), "n_complete": len(cases) - len(failed), "n_failed": len(failed),
+              "n_skipped": len(skipped), "failed": failed, "root": str(root)}
+    _write_json(root / "sweep_status.json", status)
+    log.write(event="end", complete=status["n_complete"], failed=status["n_failed"])
+    return status
+
+
+def _run_local(todo, jobs, threads, record, bar):
+    if jobs == 1:
+        for case, path in todo:
+            bar.running = 1
+            bar.show()
+            record(case, run_one(case.config.as_dict(), str(path), threads))
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    ctx = mp.get_context("spawn")  # fresh interpreters: Numba reads NUMBA_NUM_THREADS at import
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_worker_init,
+                             initargs=(threads,)) as pool:
+        futures = {pool.submit(run_one, case.config.as_dict(), str(path), None): case for case, path in todo}
+        bar.running = min(jobs, len(todo))
+        bar.show()
+        try:
+            for fut in as_completed(futures):
+                case = futures[fut]
+                try:
+                    res = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a crashed worker fails its case only
+                    res = {"status": "failed", "error": f"worker crashed: {exc}", "wall_time_s": math.nan}
+                record(case, res)
+        except KeyboardInterrupt:
+            for f in futures:
+                f.cancel()
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+
+
+def _run_dask(todo, scheduler, record, bar):
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError:
+        raise ConfigError("--executor: 'dask' is not available; install the extra: pip install wallimpact[dask]") \
+            from None
+    if not scheduler:
+        raise ConfigError("--scheduler: missing; expected the address of a Dask scheduler, e.g. tcp://host:8786")
+    with Client(scheduler) as client:
+        futures = {client.submit(run_one, case.config.as_dict(), str(path.resolve()), 1, pure=False): case
+                   for case, path in todo}
+        bar.running = len(todo)
+        for fut in as_completed(list(futures)):
+            case = futures[fut]
+            try:
+                res = fut.result()
+            except Exception as exc:  # noqa: BLE001
+                res = {"status": "failed", "error": f"dask task failed: {exc}", "wall_time_s": math.nan}
+            record(case, res)
+
+
+def _write_json(path: Path, data):
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(json.dumps(data, indent=2) + "\n")
+    os.replace(tmp, path)
