@@ -1,0 +1,1 @@
+"""Package data: the paper's Table 1 (paper_table1.csv)."""
