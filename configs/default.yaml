@@ -65,6 +65,8 @@ vof:
   dx: 0.01
   # Courant number of the time step. Allowed: a number in (0, 1].
   cfl: 0.5
+  # Acoustic damping: a bulk viscosity damping * c0 * dx on the velocity divergence of full cells (0: none; above 0.25 the explicit step is unstable at cfl = 0.5). Allowed: a number in [0, 0.25].
+  damping: 0.1
 
 run:
   # Simulated time. [s] Allowed: a number in (0, 100].

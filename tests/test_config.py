@@ -51,6 +51,10 @@ def test_hash_is_stable_and_sensitive():
     a, b = C.resolve({}), C.resolve({"sph": {"d0": 0.005}})
     assert a.hash() == b.hash()
     assert a.hash() != C.resolve({"sph": {"d0": 0.01}}).hash()
+    # The other solver's section does not count; derived defaults hash like explicit values.
+    assert a.hash() == C.resolve({"vof": {"dx": 0.02}}).hash()
+    assert a.hash() == C.resolve({"probes": {"spacing": 0.005}}).hash()
+    assert C.resolve({"solver": "vof"}).hash() != C.resolve({"solver": "vof", "vof": {"dx": 0.02}}).hash()
     import yaml
 
     assert C.resolve(yaml.safe_load(a.to_yaml())).hash() == a.hash()

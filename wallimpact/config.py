@@ -121,6 +121,9 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
     "vof": (
         Field("dx", "float", 0.01, "Cell size (paper's Flow3D runs: 0.01 m).", "m", 1e-4, 1.0),
         Field("cfl", "float", 0.5, "Courant number of the time step.", "", 0.0, 1.0, lo_open=True),
+        Field("damping", "float", 0.1, "Acoustic damping: a bulk viscosity damping * c0 * dx on the "
+              "velocity divergence of full cells (0: none; above 0.25 the explicit step is unstable "
+              "at cfl = 0.5).", "", 0.0, 0.25),
     ),
     "run": (
         Field("t_end", "float", 0.3, "Simulated time.", "s", 0.0, 100.0, lo_open=True),
@@ -196,8 +199,19 @@ class Config:
         return yaml.safe_dump(self.as_dict(), sort_keys=False)
 
     def hash(self) -> str:
-        """sha256 of the canonical JSON form of the resolved config (first 16 hex digits)."""
-        text = json.dumps(self.as_dict(), sort_keys=True, separators=(",", ":"))
+        """sha256 (first 16 hex digits) of the canonical JSON of what this case's result depends on.
+
+        The section of the solver that does not run is left out (changing a VOF setting does
+        not invalidate an SPH result), and derived defaults are filled in first (a null
+        probes.spacing is sph.d0), so equal results have equal hashes.
+        """
+        tree = self.as_dict()
+        if tree["probes"]["spacing"] is None:
+            tree["probes"]["spacing"] = tree["sph"]["d0"]
+        for solver in SOLVERS:
+            if solver != tree["solver"]:
+                tree.pop(solver, None)
+        text = json.dumps(tree, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def replace(self, **dotted: Any) -> "Config":

@@ -123,8 +123,11 @@ def points_in_polygon(poly: np.ndarray, xy: np.ndarray, radius: float = 0.0) -> 
     inside = _MplPath(closed, closed=True).contains_points(xy)
     if radius == 0.0:
         return inside
-    dist = distance_to_polyline(closed, xy)
-    return inside & (dist > radius) if radius > 0 else inside | (dist <= -radius)
+    if radius > 0:  # shrink: only points already inside need a distance
+        idx = np.nonzero(inside)[0]
+        inside[idx] = distance_to_polyline(closed, xy[idx]) > radius
+        return inside
+    return inside | (distance_to_polyline(closed, xy) <= -radius)
 
 
 def distance_to_polyline(points: np.ndarray, xy: np.ndarray) -> np.ndarray:
