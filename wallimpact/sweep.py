@@ -199,7 +199,10 @@ def run_sweep(tree: dict, out: str | Path = "results", jobs: int | None = None, 
     log = SweepLog(root / "sweep.log")
     cores = os.cpu_count() or 1
     jobs = max(1, min(jobs or cores, len(cases)))
-    threads = max(1, cores // jobs)
+    threads = max(1, cores // jobs)  # Numba threads per case: jobs x threads <= cores
+    env_threads = os.environ.get("NUMBA_NUM_THREADS", "")
+    if env_threads.isdigit() and int(env_threads) > 0:
+        threads = min(threads, int(env_threads))
     todo, skipped = [], []
     for case in cases:
         path = root / "cases" / f"{case.id}.h5"
