@@ -83,3 +83,22 @@ def test_numerical_failure_is_reported_and_nothing_written(tmp_path):
     assert r.exit_code == 3
     assert "numerical failure at t =" in r.output and "(step" in r.output
     assert not list(out.glob("*.h5")) and not list(out.glob(".*tmp*"))
+
+
+def test_plot_and_info(tmp_path):
+    out = tmp_path / "out"
+    r = CliRunner().invoke(main, ["run", "--out", str(out), "--json", *TINY])
+    assert r.exit_code == 0, r.output
+    case = out / "wall_impact_sph_a+0_v2.h5"
+    from wallimpact.plots import plot_case
+    png, fig = plot_case(case, tmp_path / "p.png")
+    assert png.exists() and png.stat().st_size > 0
+    axes = fig.axes
+    assert len(axes) == 4  # three panels and the colour bar
+    assert axes[0].get_ylabel() == "pressure [kPa]" and axes[1].get_ylabel() == "wall force F [kN/m]"
+    assert axes[2].get_ylabel() == "distance along the wall s [m]" and axes[3].get_ylabel() == "pressure [Pa]"
+    assert all(ax.get_xlabel() == "time t [s]" for ax in axes[:3])
+    r = CliRunner().invoke(main, ["plot", str(case), "--out", str(tmp_path / "q.png")])
+    assert r.exit_code == 0 and (tmp_path / "q.png").exists()
+    r = CliRunner().invoke(main, ["info"])
+    assert r.exit_code == 0 and "numba threading layer" in r.output and "threads" in r.output

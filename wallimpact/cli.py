@@ -140,6 +140,47 @@ def report(root, definition):
 
 
 @main.command()
+@click.argument("case_file", type=click.Path(dir_okay=False, exists=True))
+@click.option("--out", "out_file", default=None, type=click.Path(dir_okay=False),
+              help="Image file (default: CASE.png beside the case).")
+def plot(case_file, out_file):
+    """Plot a case's wall-pressure history: peak point p(t), force F(t), map p(s, t).
+
+    Example:  wallimpact plot results/runs/quickstart_sph_a-30_v4.h5
+    """
+    from .plots import plot_case
+    try:
+        out, _ = plot_case(case_file, out_file)
+    except (OSError, KeyError) as exc:
+        _fail(f"{case_file}: not a complete wallimpact case file ({exc})", EXIT_BAD_INPUT)
+    click.echo(f"wrote {out}")
+
+
+@main.command()
+def info():
+    """Versions, the Numba threading layer and the number of threads.
+
+    Example:  wallimpact info
+    """
+    import platform
+
+    import h5py
+    import numba
+    import numpy
+    import scipy
+
+    from .sph import kernels
+
+    kernels.kernel_values(numpy.zeros(4), 1.0)  # run one parallel kernel so the threading layer is chosen
+    click.echo(f"wallimpact {__version__}")
+    click.echo(f"python {platform.python_version()} on {platform.machine()}, {platform.system()}")
+    click.echo(f"numpy {numpy.__version__}, numba {numba.__version__}, scipy {scipy.__version__}, "
+               f"h5py {h5py.__version__} (HDF5 {h5py.version.hdf5_version})")
+    click.echo(f"numba threading layer: {numba.threading_layer()}, threads: {numba.get_num_threads()} "
+               f"(NUMBA_NUM_THREADS max {numba.config.NUMBA_NUM_THREADS})")
+
+
+@main.command()
 def defaults():
     """Print the default configuration with every key's meaning, unit and range.
 
