@@ -102,3 +102,31 @@ def test_plot_and_info(tmp_path):
     assert r.exit_code == 0 and (tmp_path / "q.png").exists()
     r = CliRunner().invoke(main, ["info"])
     assert r.exit_code == 0 and "numba threading layer" in r.output and "threads" in r.output
+
+
+def test_xdmf_sidecar_names_existing_datasets_with_their_shapes(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    out = tmp_path / "out"
+    r = CliRunner().invoke(main, ["run", "--out", str(out), "--json", "--set", "run.snapshot_dt=0.02", *TINY])
+    assert r.exit_code == 0, r.output
+    s = json.loads(r.output.strip().splitlines()[-1])
+    xdmf = tmp_path / "out" / "wall_impact_sph_a+0_v2.xdmf"
+    assert s["xdmf"] == str(xdmf) and xdmf.exists()
+    root = ET.parse(xdmf).getroot()
+    grids = root.findall("./Domain/Grid/Grid")
+    assert len(grids) == 4  # t = 0, 0.02, 0.04 and the final state at t_end = 0.05
+    times = [float(g.find("Time").get("Value")) for g in grids]
+    assert times == sorted(times) and times[0] == 0.0
+    with h5py.File(out / "wall_impact_sph_a+0_v2.h5") as f:
+        for g in grids:
+            n = int(g.find("Topology").get("NumberOfElements"))
+            items = g.findall(".//DataItem")
+            assert len(items) >= 2 + 5  # x, y and the fields
+            for item in items:
+                fname, path = item.text.split(":")
+                assert fname == "wall_impact_sph_a+0_v2.h5"
+                ds = f[path]
+                assert tuple(int(d) for d in item.get("Dimensions").split()) == ds.shape == (n,)
+            names = {a.get("Name") for a in g.findall("Attribute")}
+            assert {"p", "u", "v", "rho"} <= names

@@ -137,5 +137,8 @@ def run_case(config: Config, out_dir: str | Path | None = "results/runs", progre
             groups["geometry"] = solver.wall_geometry()
         writer.finish(attrs, groups)
         summary["file_size_bytes"] = Path(path).stat().st_size
+        from .xdmf import write_xdmf
+        xdmf = write_xdmf(path)
+        summary["xdmf"] = str(xdmf) if xdmf is not None else None
     summary["scene_decisions"] = scene.describe()
     return summary
