@@ -67,6 +67,8 @@ vof:
   cfl: 0.5
   # Acoustic damping: a bulk viscosity damping * c0 * dx on the velocity divergence of full cells (0: none; above 0.25 the explicit step is unstable at cfl = 0.5). Allowed: a number in [0, 0.25].
   damping: 0.1
+  # Largest tension (negative gauge pressure) the liquid holds inside the liquid before it cavitates into void at p = 0 (1e5: water under one atmosphere; 0: no tension). Free-surface cells never hold tension. [Pa] Allowed: a number in [0, 1e+09].
+  tension: 100000.0
 
 run:
   # Simulated time. [s] Allowed: a number in (0, 100].

@@ -181,13 +181,14 @@ def info():
 
 
 @main.command()
-def defaults():
+@click.option("--markdown", is_flag=True, help="Print the reference table of the README instead.")
+def defaults(markdown):
     """Print the default configuration with every key's meaning, unit and range.
 
     Example:  wallimpact defaults > my_case.yaml
     """
-    from .config import defaults_yaml
-    click.echo(defaults_yaml(), nl=False)
+    from .config import defaults_yaml, reference_markdown
+    click.echo(reference_markdown() if markdown else defaults_yaml(), nl=False)
 
 
 def format_summary(s: dict) -> str:

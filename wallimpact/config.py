@@ -124,6 +124,9 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         Field("damping", "float", 0.1, "Acoustic damping: a bulk viscosity damping * c0 * dx on the "
               "velocity divergence of full cells (0: none; above 0.25 the explicit step is unstable "
               "at cfl = 0.5).", "", 0.0, 0.25),
+        Field("tension", "float", 1.0e5, "Largest tension (negative gauge pressure) the liquid holds "
+              "inside the liquid before it cavitates into void at p = 0 (1e5: water under one "
+              "atmosphere; 0: no tension). Free-surface cells never hold tension.", "Pa", 0.0, 1.0e9),
     ),
     "run": (
         Field("t_end", "float", 0.3, "Simulated time.", "s", 0.0, 100.0, lo_open=True),
@@ -481,3 +484,15 @@ def defaults_yaml() -> str:
             emit(f, "  ")
         lines.append("")
     return "\n".join(lines)
+
+
+def reference_markdown() -> str:
+    """The config reference as a Markdown table (the README's copy is checked by a test)."""
+    rows = ["| key | default | unit | allowed | meaning |", "|---|---|---|---|---|"]
+    for section, fields in SCHEMA.items():
+        for f in fields:
+            key = f.key if section == "" else f"{section}.{f.key}"
+            default = json.dumps(_to_plain(f.default))
+            allowed = f.allowed().replace("|", "\\|")
+            rows.append(f"| `{key}` | `{default}` | {f.unit or '-'} | {allowed} | {f.doc.replace('|', '/')} |")
+    return "\n".join(rows) + "\n"
