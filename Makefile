@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run table1 table1-paper report test test-slow bench lint clean
+.PHONY: install run table1 table1-paper docs test test-slow bench lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -37,6 +37,10 @@ test-slow: $(STAMP)
 ## Speed: particle-steps per second on 1 and all threads, time split per step.
 bench: $(STAMP)
 	$(BIN)/python bench/bench_sph.py
+
+## Regenerate configs/default.yaml and the README's config reference from the schema.
+docs: $(STAMP)
+	$(BIN)/python scripts/update_docs.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -81,7 +81,7 @@ def test_default_yaml_is_current_and_round_trips():
     from pathlib import Path
 
     text = (Path(__file__).parent.parent / "configs" / "default.yaml").read_text()
-    assert text == C.defaults_yaml(), "regenerate with: wallimpact defaults > configs/default.yaml"
+    assert text == C.defaults_yaml(), "regenerate with: make docs"
     import yaml
 
     assert C.resolve(yaml.safe_load(text)).hash() == C.resolve({}).hash()
@@ -93,4 +93,4 @@ def test_readme_config_reference_is_current():
     text = (Path(__file__).parent.parent / "README.md").read_text()
     start, end = "<!-- config-reference:start -->\n", "<!-- config-reference:end -->"
     table = text.split(start, 1)[1].split(end, 1)[0]
-    assert table == C.reference_markdown(), "regenerate with: wallimpact defaults --markdown"
+    assert table == C.reference_markdown(), "regenerate with: make docs"
