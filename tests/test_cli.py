@@ -130,3 +130,22 @@ def test_xdmf_sidecar_names_existing_datasets_with_their_shapes(tmp_path):
                 assert tuple(int(d) for d in item.get("Dimensions").split()) == ds.shape == (n,)
             names = {a.get("Name") for a in g.findall("Attribute")}
             assert {"p", "u", "v", "rho"} <= names
+
+
+def test_frames_panels_share_one_colour_bar(tmp_path):
+    out = tmp_path / "out"
+    r = CliRunner().invoke(main, ["run", "--out", str(out), "--set", "run.snapshot_dt=0.02", *TINY])
+    assert r.exit_code == 0, r.output
+    case = out / "wall_impact_sph_a+0_v2.h5"
+    from wallimpact.frames import frames
+    png, fig = frames([case, case], [0.0, 0.04], tmp_path / "f.png")
+    assert png.exists()
+    panels = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
+    bars = [ax for ax in fig.axes if ax.get_label() == "<colorbar>"]
+    assert len(panels) == 4 and len(bars) == 1 and bars[0].get_ylabel() == "pressure [Pa]"
+    assert all(ax.get_xlabel() == "x [m]" and ax.get_ylabel() == "y [m]" for ax in panels)
+    assert panels[2].get_title().endswith("t = 0.040 s")
+    r = CliRunner().invoke(main, ["frames", str(case), "--times", "0.02,oops"])
+    assert r.exit_code == 2 and "--times" in r.output
+    r = CliRunner().invoke(main, ["frames", str(case), "--times", "0.02", "--out", str(tmp_path / "g.png")])
+    assert r.exit_code == 0 and (tmp_path / "g.png").exists()

@@ -156,6 +156,33 @@ def plot(case_file, out_file):
     click.echo(f"wrote {out}")
 
 
+@main.command(name="frames")
+@click.argument("case_files", nargs=-1, required=True, type=click.Path(dir_okay=False, exists=True))
+@click.option("--times", required=True, help="Comma-separated instants [s]; the nearest snapshots are drawn.")
+@click.option("--out", "out_file", default=None, type=click.Path(dir_okay=False),
+              help="Image file (default: beside the first case, <case>_frames.png).")
+def frames_cmd(case_files, times, out_file):
+    """Pressure fields at chosen instants, solvers side by side (the paper's Figures 5-6).
+
+    Example:  wallimpact frames sph.h5 vof.h5 --times 0.05,0.1,0.2
+    """
+    from .frames import frames
+    if len(case_files) > 2:
+        _fail(f"CASE_FILES: {len(case_files)} files is not allowed; expected one or two", EXIT_BAD_INPUT)
+    try:
+        ts = [float(t) for t in times.split(",") if t.strip()]
+    except ValueError:
+        _fail(f"--times: {times!r} is not allowed; expected comma-separated numbers, e.g. 0.05,0.1", EXIT_BAD_INPUT)
+    if not ts:
+        _fail(f"--times: {times!r} is not allowed; expected at least one instant", EXIT_BAD_INPUT)
+    out = out_file or str(case_files[0]).rsplit(".", 1)[0] + "_frames.png"
+    try:
+        path, _ = frames(list(case_files), ts, out)
+    except (KeyError, OSError) as exc:
+        _fail(str(exc).strip("'\""), EXIT_BAD_INPUT)
+    click.echo(f"wrote {path}")
+
+
 @main.command()
 def info():
     """Versions, the Numba threading layer and the number of threads.

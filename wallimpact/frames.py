@@ -1,0 +1,99 @@
+"""Pressure-field panels at chosen instants (the paper's Figures 5 and 6), from HDF5 files only.
+
+SPH snapshots are drawn as particles coloured by pressure, VOF snapshots as cells coloured
+by pressure (void cells blank) with the free surface F = 1/2 drawn; one colour bar in Pa is
+shared by every panel.  With two files, the solvers stand side by side, one row per instant.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+
+def snapshot_times(path: str | Path) -> np.ndarray:
+    with h5py.File(path, "r") as f:
+        if "snapshots" not in f:
+            return np.zeros(0)
+        return np.array([f["snapshots"][k].attrs["time"] for k in sorted(f["snapshots"])])
+
+
+def read_snapshot(path: str | Path, t: float) -> dict:
+    """The snapshot nearest to time t, as plain arrays, plus its time and the solver."""
+    with h5py.File(path, "r") as f:
+        if "snapshots" not in f or not len(f["snapshots"]):
+            raise KeyError(f"{path}: no snapshots (run with --set run.snapshot_dt=...)")
+        keys = sorted(f["snapshots"])
+        times = np.array([f["snapshots"][k].attrs["time"] for k in keys])
+        k = keys[int(np.argmin(np.abs(times - t)))]
+        g = f["snapshots"][k]
+        out = {name: g[name][:] for name in g}
+        out["time"] = float(g.attrs["time"])
+        out["solver"] = str(f.attrs.get("solver", "?"))
+        if "geometry" in f:
+            out["walls"] = {name: f["geometry"][name][:] for name in f["geometry"]}
+    return out
+
+
+def _grid_fields(snap: dict):
+    """(x [nx], y [ny], fields as [ny, nx]) for a grid snapshot."""
+    x, y = snap["x"], snap["y"]
+
+    def orient(a):
+        return a if a.shape == (len(y), len(x)) else a.T
+
+    return x, y, {k: orient(v) for k, v in snap.items() if isinstance(v, np.ndarray) and v.ndim == 2}
+
+
+def frames(paths: list[str | Path], times: list[float], out: str | Path, vmin: float | None = None,
+           vmax: float | None = None):
+    """Draw the panels; returns (image path, figure)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    snaps = [[read_snapshot(p, t) for p in paths] for t in times]
+    values = []
+    for row in snaps:
+        for s in row:
+            if s["p"].ndim == 2:
+                _, _, fields = _grid_fields(s)
+                values.append(fields["p"][fields["F"] >= 0.5] if "F" in fields else fields["p"].ravel())
+            else:
+                values.append(s["p"])
+    allp = np.concatenate([v.ravel() for v in values]) if values else np.zeros(1)
+    lo = float(np.percentile(allp, 0.5)) if vmin is None else vmin
+    hi = float(np.percentile(allp, 99.5)) if vmax is None else vmax
+    lo, hi = min(lo, 0.0), max(hi, lo + 1.0)
+    nrow, ncol = len(times), len(paths)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5.0 * ncol, 2.6 * nrow + 0.8), squeeze=False)
+    mappable = None
+    for i, row in enumerate(snaps):
+        for j, s in enumerate(row):
+            ax = axes[i][j]
+            if s["p"].ndim == 2:
+                x, y, fields = _grid_fields(s)
+                p = np.ma.masked_where(fields.get("F", np.ones_like(fields["p"])) < 0.5, fields["p"])
+                mappable = ax.pcolormesh(x, y, p, shading="auto", cmap="jet", vmin=lo, vmax=hi)
+                if "F" in fields:
+                    ax.contour(x, y, fields["F"], levels=[0.5], colors="k", linewidths=0.6)
+                if "open_volume" in fields:
+                    ax.contourf(x, y, fields["open_volume"], levels=[-0.1, 0.5], colors=["0.6"])
+            else:
+                mappable = ax.scatter(s["x"], s["y"], c=s["p"], s=1.0, cmap="jet", vmin=lo, vmax=hi,
+                                      linewidths=0)
+                if "walls" in s and s["walls"]["x"].ndim == 1:
+                    ax.scatter(s["walls"]["x"], s["walls"]["y"], s=0.5, c="0.5", linewidths=0)
+            ax.set_aspect("equal")
+            ax.set_title(f"{s['solver'].upper()}  t = {s['time']:.3f} s", fontsize=9)
+            ax.set_xlabel("x [m]")
+            ax.set_ylabel("y [m]")
+    fig.colorbar(mappable, ax=axes.ravel().tolist(), label="pressure [Pa]", shrink=0.9)
+    out = Path(out)
+    tmp = out.with_name(f".{out.stem}.tmp-{os.getpid()}{out.suffix}")
+    fig.savefig(tmp, dpi=140)
+    os.replace(tmp, out)
+    return out, fig
