@@ -14,7 +14,7 @@ removed).  Layout (documented in the README):
 /wall/pressure_mean    [sample, point]  time mean over the interval (Pa)
 /wall/pressure_instant [sample, point]  value at the interval's first step (Pa)
 /wall/force, /wall/force_mean, /wall/force_instant     [sample]  (N/m), same three reductions
-/diagnostics/time, dt, mass, kinetic_energy, max_density_error, n_escaped, n_in_walls  [record]
+/diagnostics/time, dt, mass, kinetic_energy, max_density_error, escaped_mass_fraction, n_in_walls  [record]
 /snapshots/NNNNN/...   per snapshot (attr time): fields of the solver, float32
 """
 

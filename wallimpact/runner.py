@@ -61,7 +61,7 @@ def run_case(config: Config, out_dir: str | Path | None = "results/runs", progre
     if path is None and out_dir is not None:
         path = output_path(config, out_dir)
     writer = CaseWriter(path) if path is not None else None
-    diag = {k: [] for k in ("time", "dt", "mass", "kinetic_energy", "max_density_error", "n_escaped",
+    diag = {k: [] for k in ("time", "dt", "mass", "kinetic_energy", "max_density_error", "escaped_mass_fraction",
                             "n_in_walls")}
     bar = Progress(run.t_end, enabled=progress)
     next_diag, next_snap = 0.0, 0.0
@@ -114,7 +114,7 @@ def run_case(config: Config, out_dir: str | Path | None = "results/runs", progre
         "cpu_time_s": cpu_time,
         "mass_relative_change": (diag["mass"][-1] - diag["mass"][0]) / diag["mass"][0],
         "max_density_error": float(max(diag["max_density_error"])),
-        "n_escaped": int(diag["n_escaped"][-1]),
+        "escaped_mass_fraction": float(diag["escaped_mass_fraction"][-1]),
         "n_in_walls_max": int(max(diag["n_in_walls"])),
         "config_hash": config.hash(),
         "output": str(path) if path is not None else None,

@@ -227,14 +227,15 @@ class SPHSolver:
         return self._probe_out
 
     def diagnostics(self) -> dict:
-        """Total liquid mass (all fluid particles, escaped ones included), kinetic energy, density error."""
+        """Total liquid mass (all fluid particles, escaped ones included), kinetic energy, density
+        error, the mass fraction that left the domain, and the particles through a wall."""
         st = self.state
         fluid = self.kind == K.FLUID
         liquid = self.kind != K.WALL
         ke = 0.5 * float(np.sum(st[MASS, fluid] * (st[U, fluid] ** 2 + st[V, fluid] ** 2)))
         return {"mass": math.fsum(st[MASS, liquid]), "kinetic_energy": ke,
                 "max_density_error": float(self._limits[2]),
-                "n_escaped": int(np.sum(self.kind == K.ESCAPED)),
+                "escaped_mass_fraction": math.fsum(st[MASS, self.kind == K.ESCAPED]) / self.total_mass0,
                 "n_in_walls": self.count_in_walls()}
 
     def count_in_walls(self) -> int:

@@ -1,0 +1,1 @@
+"""The finite-volume compressible-acoustic VOF solver (cut-cell walls, PLIC transport)."""

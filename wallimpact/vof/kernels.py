@@ -1,0 +1,729 @@
+"""Numba kernels of the VOF solver: arrays in, arrays out, no Python objects.
+
+Grid conventions (shared with :mod:`wallimpact.vof.solver`):
+
+* cells ``(i, j)``, ``0 <= i < nx`` along x, ``0 <= j < ny`` along y, square of side ``dx``;
+  the lower-left corner of cell (i, j) is ``(x0 + i dx, y0 + j dx)``;
+* staggered (MAC) velocities: ``u[i, j]`` (shape ``(nx+1, ny)``) on the vertical face between
+  cells (i-1, j) and (i, j); ``v[i, j]`` (shape ``(nx, ny+1)``) on the horizontal face between
+  (i, j-1) and (i, j).  Faces ``i = 0, nx`` / ``j = 0, ny`` are the domain edges;
+* geometry as fractions (FAVOR, Hirt & Sicilian 1985): ``vol[i, j]`` the open (not solid)
+  fraction of a cell's area, ``au``/``av`` the open fraction of a face's length;
+* ``M`` the liquid mass of a cell (kg per metre of width), the conserved variable; ``F`` the
+  liquid volume fraction of a cell's capacity ``vol_c``, derived from M
+  (:func:`volume_fraction`).  Full cells (F = 1) carry the acoustic pressure; the others are
+  at the void's p = 0.
+
+Each kernel cites its source in its docstring.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_SER = dict(cache=True)
+
+
+# --- exact geometry: polygon clipping ----------------------------------------------------------
+@njit(**_SER)
+def _clip_half(xs, ys, n, axis, value, keep_below, ox, oy):
+    """Sutherland-Hodgman: clip the polygon (xs, ys)[:n] by the half plane
+    ``coord <= value`` (keep_below) or ``coord >= value``; the result goes to (ox, oy)."""
+    m = 0
+    for k in range(n):
+        ax, ay = xs[k], ys[k]
+        bx, by = xs[(k + 1) % n], ys[(k + 1) % n]
+        ca = ax if axis == 0 else ay
+        cb = bx if axis == 0 else by
+        ina = ca <= value if keep_below else ca >= value
+        inb = cb <= value if keep_below else cb >= value
+        if ina:
+            ox[m] = ax
+            oy[m] = ay
+            m += 1
+        if ina != inb:
+            t = (value - ca) / (cb - ca)
+            if axis == 0:
+                ox[m] = value
+                oy[m] = ay + t * (by - ay)
+            else:
+                ox[m] = ax + t * (bx - ax)
+                oy[m] = value
+            m += 1
+    return m
+
+
+@njit(**_SER)
+def polygon_rect_area(px, py, xa, ya, xb, yb):
+    """Exact area of the intersection of a simple polygon (px, py) (any orientation, convex or
+    not) with the rectangle [xa, xb] x [ya, yb]: Sutherland-Hodgman clipping of the polygon by
+    the rectangle's four half planes (valid for a non-convex subject and a convex clip region;
+    the degenerate edges it may leave have no area), then the shoelace formula."""
+    n = px.shape[0]
+    cap = 2 * n + 8
+    ax = np.empty(cap)
+    ay = np.empty(cap)
+    bx = np.empty(cap)
+    by = np.empty(cap)
+    for k in range(n):
+        ax[k] = px[k]
+        ay[k] = py[k]
+    m = _clip_half(ax, ay, n, 0, xa, False, bx, by)
+    m = _clip_half(bx, by, m, 0, xb, True, ax, ay)
+    m = _clip_half(ax, ay, m, 1, ya, False, bx, by)
+    m = _clip_half(bx, by, m, 1, yb, True, ax, ay)
+    area = 0.0
+    for k in range(m):
+        k1 = (k + 1) % m
+        area += ax[k] * ay[k1] - ax[k1] * ay[k]
+    return abs(0.5 * area)
+
+
+@njit(**_SER)
+def point_in_polygon(px, py, x, y):
+    """Crossing-number test (a point exactly on an edge may go either way)."""
+    n = px.shape[0]
+    inside = False
+    for k in range(n):
+        x1, y1 = px[k], py[k]
+        x2, y2 = px[(k + 1) % n], py[(k + 1) % n]
+        if (y1 > y) != (y2 > y):
+            xc = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
+            if x < xc:
+                inside = not inside
+    return inside
+
+
+@njit(**_SER)
+def segment_inside_length(px, py, ax, ay, bx, by):
+    """Length of the part of the segment a-b inside the polygon: the segment is cut at every
+    crossing with a polygon edge and each piece is tested at its midpoint."""
+    n = px.shape[0]
+    ts = np.empty(n + 2)
+    ts[0] = 0.0
+    ts[1] = 1.0
+    m = 2
+    dx, dy = bx - ax, by - ay
+    for k in range(n):
+        x1, y1 = px[k], py[k]
+        ex, ey = px[(k + 1) % n] - x1, py[(k + 1) % n] - y1
+        den = dx * ey - dy * ex
+        if den == 0.0:
+            continue  # parallel (or collinear: the midpoint test decides)
+        t = ((x1 - ax) * ey - (y1 - ay) * ex) / den
+        s = ((x1 - ax) * dy - (y1 - ay) * dx) / den
+        if 0.0 < t < 1.0 and -1e-14 <= s <= 1.0 + 1e-14:
+            ts[m] = t
+            m += 1
+    ts = np.sort(ts[:m])
+    inside = 0.0
+    for k in range(m - 1):
+        if ts[k + 1] - ts[k] <= 0.0:
+            continue
+        tm = 0.5 * (ts[k] + ts[k + 1])
+        if point_in_polygon(px, py, ax + tm * dx, ay + tm * dy):
+            inside += ts[k + 1] - ts[k]
+    return inside * math.hypot(dx, dy)
+
+
+@njit(**_SER)
+def solid_fractions(px, py, x0, y0, dx, nx, ny, cell_solid, u_solid, v_solid):
+    """Add one solid polygon's share to the cells' solid area fractions ``cell_solid``
+    [nx, ny] and the faces' solid length fractions ``u_solid`` [nx+1, ny], ``v_solid`` [nx, ny+1];
+    only cells and faces in the polygon's bounding box are clipped."""
+    pxmin, pxmax = px.min(), px.max()
+    pymin, pymax = py.min(), py.max()
+    i0 = max(0, int(math.floor((pxmin - x0) / dx)) - 1)
+    i1 = min(nx, int(math.ceil((pxmax - x0) / dx)) + 1)
+    j0 = max(0, int(math.floor((pymin - y0) / dx)) - 1)
+    j1 = min(ny, int(math.ceil((pymax - y0) / dx)) + 1)
+    area = dx * dx
+    for i in range(i0, i1):
+        xa = x0 + i * dx
+        xb = xa + dx
+        for j in range(j0, j1):
+            ya = y0 + j * dx
+            yb = ya + dx
+            cell_solid[i, j] += polygon_rect_area(px, py, xa, ya, xb, yb) / area
+    for i in range(i0, min(i1 + 1, nx + 1)):
+        x = x0 + i * dx
+        for j in range(j0, j1):
+            ya = y0 + j * dx
+            u_solid[i, j] += segment_inside_length(px, py, x, ya, x, ya + dx) / dx
+    for i in range(i0, i1):
+        xa = x0 + i * dx
+        for j in range(j0, min(j1 + 1, ny + 1)):
+            y = y0 + j * dx
+            v_solid[i, j] += segment_inside_length(px, py, xa, y, xa + dx, y) / dx
+
+
+# --- PLIC in a unit square (Scardovelli & Zaleski 2000, JCP 164) -----------------------------
+@njit(**_SER)
+def rect_area_below(nx, ny, alpha, w, h):
+    """Area of {0 <= x <= w, 0 <= y <= h, nx x + ny y <= alpha} for nx, ny >= 0, nx + ny = 1."""
+    if alpha <= 0.0 or w <= 0.0 or h <= 0.0:
+        return 0.0
+    if nx < 1e-7:
+        return w * min(max(alpha / ny, 0.0), h)
+    if ny < 1e-7:
+        return h * min(max(alpha / nx, 0.0), w)
+    a = alpha * alpha
+    t = alpha - nx * w
+    if t > 0.0:
+        a -= t * t
+    t = alpha - ny * h
+    if t > 0.0:
+        a -= t * t
+    t = alpha - nx * w - ny * h
+    if t > 0.0:
+        a += t * t
+    return min(max(a / (2.0 * nx * ny), 0.0), w * h)
+
+
+@njit(**_SER)
+def plic_alpha(nx, ny, f):
+    """The line constant alpha with rect_area_below(nx, ny, alpha, 1, 1) = f: the analytic inverse
+    of Scardovelli & Zaleski (2000) for nx, ny >= 0, nx + ny = 1."""
+    m1 = min(nx, ny)
+    m2 = max(nx, ny)
+    if m1 < 1e-7:
+        return f * m2
+    v1 = 0.5 * m1 / m2
+    if f <= v1:
+        return math.sqrt(2.0 * m1 * m2 * f)
+    if f <= 1.0 - v1:
+        return f * m2 + 0.5 * m1
+    return 1.0 - math.sqrt(max(2.0 * m1 * m2 * (1.0 - f), 0.0))
+
+
+@njit(**_SER)
+def _f_or(F, vol, i, j, fc):
+    """F of a neighbour for the normal estimate; a solid or outside neighbour mirrors the cell."""
+    nx, ny = F.shape
+    if i < 0 or j < 0 or i >= nx or j >= ny or vol[i, j] <= 0.0:
+        return fc
+    return F[i, j]
+
+
+@njit(**_SER)
+def youngs_normal(F, vol, i, j):
+    """Youngs (1982) normal -grad F from the 3 x 3 block (points out of the liquid), normalised
+    so that |nx| + |ny| = 1; (0, 0) when the block is uniform."""
+    fc = F[i, j]
+    f00 = _f_or(F, vol, i - 1, j - 1, fc)
+    f01 = _f_or(F, vol, i - 1, j, fc)
+    f02 = _f_or(F, vol, i - 1, j + 1, fc)
+    f10 = _f_or(F, vol, i, j - 1, fc)
+    f12 = _f_or(F, vol, i, j + 1, fc)
+    f20 = _f_or(F, vol, i + 1, j - 1, fc)
+    f21 = _f_or(F, vol, i + 1, j, fc)
+    f22 = _f_or(F, vol, i + 1, j + 1, fc)
+    gx = (f22 + 2.0 * f21 + f20) - (f02 + 2.0 * f01 + f00)
+    gy = (f22 + 2.0 * f12 + f02) - (f20 + 2.0 * f10 + f00)
+    s = abs(gx) + abs(gy)
+    if s < 1e-12:
+        return 0.0, 0.0
+    return -gx / s, -gy / s
+
+
+@njit(**_SER)
+def strip_liquid(F, vol, i, j, s, axis, high):
+    """Liquid area (in units of dx^2) of the donor cell (i, j) in the strip of width s (in dx)
+    along its face on the high (``high``) or low side of ``axis`` (0: x, 1: y), from the PLIC
+    line of the cell's F and Youngs normal."""
+    f = F[i, j]
+    if f <= 0.0:
+        return 0.0
+    if f >= 1.0:
+        return s
+    if f < 1e-6 or f > 1.0 - 1e-6:
+        return f * s  # a trace of liquid (or of void): no geometry to reconstruct
+    mx, my = youngs_normal(F, vol, i, j)
+    if mx == 0.0 and my == 0.0:
+        return f * s
+    if axis == 1:  # swap roles: the strip is along y
+        mx, my = my, mx
+    # Reflect so that both components are >= 0 (liquid in the corner at the origin).
+    flip = mx < 0.0
+    ax, ay = abs(mx), abs(my)
+    alpha = plic_alpha(ax, ay, f)
+    # Strip on the high side [1-s, 1] becomes [0, s] after a flip, and vice versa.
+    if high != flip:
+        return max(f - rect_area_below(ax, ay, alpha, 1.0 - s, 1.0), 0.0)
+    return rect_area_below(ax, ay, alpha, s, 1.0)
+
+
+# --- one direction of the split liquid-mass transport ----------------------------------------
+@njit(**_SER)
+def sweep(F, M, vol_c, vel, aper, vol, dt, dx, axis, fluxm, box):
+    """One direction-split sweep of the liquid mass M, with geometric (PLIC) fluxes.
+
+    The volume crossing a face in dt is the PLIC liquid area of the donor cell's strip swept by
+    the face velocity (Youngs normal, F of the donor) times the face's open fraction; the mass
+    flux is that volume times the donor's liquid density M / (F V).  Each donor's total outflow
+    is limited to what it holds, so M >= 0, and M is conserved to round-off: the fluxes are
+    differences of one face array.  Afterwards F = min(1, M / (rho0 V)) is updated by
+    :func:`volume_fraction`.  In full cells the flux is the first-order upwind mass flux
+    rho u A dt, i.e. the continuity equation of the acoustic liquid; at the free surface it is
+    the geometric VOF flux of the liquid at p = 0 (rho = rho0).
+
+    Only the cells of ``box`` = (i0, i1, j0, j1) (all liquid, grown by two cells: see
+    :func:`volume_fraction`) and their faces are visited.
+
+    Returns the mass that left through the domain edges (kg/m)."""
+    nx, ny = F.shape
+    i0, i1, j0, j1 = box[0], box[1], box[2], box[3]
+    fi1 = i1 + 1 if axis == 0 else i1
+    fj1 = j1 if axis == 0 else j1 + 1
+    nmax = nx if axis == 0 else ny
+    for i in range(i0, fi1):
+        for j in range(j0, fj1):
+            un = vel[i, j]
+            a = aper[i, j]
+            fluxm[i, j] = 0.0
+            if un == 0.0 or a <= 0.0:
+                continue
+            k = i if axis == 0 else j
+            if un > 0.0:
+                if k == 0:
+                    continue  # nothing comes in from outside the domain
+                di, dj = (i - 1, j) if axis == 0 else (i, j - 1)
+            else:
+                if k == nmax:
+                    continue
+                di, dj = i, j
+            cap = F[di, dj] * vol_c[di, dj]
+            if cap <= 0.0 or M[di, dj] <= 0.0:
+                continue
+            s = min(abs(un) * dt / dx, 1.0)
+            fd = F[di, dj]
+            if fd >= 1.0:
+                liq = s * a  # full donor: the whole strip (inline fast path)
+            else:
+                liq = strip_liquid(F, vol, di, dj, s, axis, un > 0.0) * a
+            sgn = 1.0 if un > 0.0 else -1.0
+            fluxm[i, j] = sgn * liq * M[di, dj] / cap
+    # Limit each donor's total outflow to its content.
+    for i in range(i0, i1):
+        for j in range(j0, j1):
+            lo = fluxm[i, j]
+            hi = fluxm[i + 1, j] if axis == 0 else fluxm[i, j + 1]
+            out = max(-lo, 0.0) + max(hi, 0.0)
+            have = M[i, j]
+            if out > have and out > 0.0:
+                r = max(have, 0.0) / out
+                if lo < 0.0:
+                    fluxm[i, j] *= r
+                if hi > 0.0:
+                    if axis == 0:
+                        fluxm[i + 1, j] *= r
+                    else:
+                        fluxm[i, j + 1] *= r
+    lost = 0.0
+    if axis == 0:
+        for j in range(j0, j1):
+            if i0 == 0:
+                lost += max(-fluxm[0, j], 0.0)
+            if i1 == nx:
+                lost += max(fluxm[nx, j], 0.0)
+    else:
+        for i in range(i0, i1):
+            if j0 == 0:
+                lost += max(-fluxm[i, 0], 0.0)
+            if j1 == ny:
+                lost += max(fluxm[i, ny], 0.0)
+    for i in range(i0, i1):
+        for j in range(j0, j1):
+            if axis == 0:
+                M[i, j] += fluxm[i, j] - fluxm[i + 1, j]
+            else:
+                M[i, j] += fluxm[i, j] - fluxm[i, j + 1]
+            if M[i, j] < 0.0:  # round-off of the limiter
+                M[i, j] = 0.0
+    return lost
+
+
+@njit(**_SER)
+def volume_fraction(M, vol_c, dx, rho0, rho_min, held, F, box):
+    """F from the liquid mass.  Liquid at p = 0 has the density rho0, so a cell holding less than
+    rho0 V is partly void, F = M / (rho0 V dx^2), and one holding more is full (F = 1) and
+    compressed; a cell that holds its liquid under tension (``held``, see
+    :func:`equation_of_state`) stays full down to rho_min.  ``box`` receives (i0, i1, j0, j1),
+    the cells holding liquid grown by two cells (a sweep moves liquid by at most one cell),
+    clipped to the grid."""
+    nx, ny = F.shape
+    area = dx * dx
+    i0, i1, j0, j1 = nx, -1, ny, -1
+    for i in range(nx):
+        for j in range(ny):
+            cap = vol_c[i, j] * area
+            if cap > 0.0:
+                r = M[i, j] / cap
+                if r >= rho0 or (held[i, j] == 1 and r >= rho_min):
+                    F[i, j] = 1.0
+                else:
+                    F[i, j] = r / rho0
+            else:
+                F[i, j] = 0.0
+            if M[i, j] > 0.0:
+                i0 = min(i0, i)
+                i1 = max(i1, i)
+                j0 = min(j0, j)
+                j1 = max(j1, j)
+    if i1 < 0:
+        box[0], box[1], box[2], box[3] = 0, 0, 0, 0
+    else:
+        box[0], box[1] = max(i0 - 2, 0), min(i1 + 3, nx)
+        box[2], box[3] = max(j0 - 2, 0), min(j1 + 3, ny)
+
+
+@njit(**_SER)
+def _interior(held, au, av, i, j):
+    """True when every open face of cell (i, j) leads to a held (full) cell."""
+    nx, ny = held.shape
+    if au[i, j] > 0.0 and (i == 0 or (held[i - 1, j] & 1) == 0):
+        return False
+    if au[i + 1, j] > 0.0 and (i == nx - 1 or (held[i + 1, j] & 1) == 0):
+        return False
+    if av[i, j] > 0.0 and (j == 0 or (held[i, j - 1] & 1) == 0):
+        return False
+    if av[i, j + 1] > 0.0 and (j == ny - 1 or (held[i, j + 1] & 1) == 0):
+        return False
+    return True
+
+
+# --- equation of state ------------------------------------------------------------------------
+@njit(**_SER)
+def equation_of_state(F, M, vol_c, au, av, dx, rho0, c0, rho_min, held, rho, p):
+    """Acoustic equation of state with a void at p = 0 and cavitation.
+
+    A full cell holds liquid at rho = M / (V dx^2) and p = c0^2 (rho - rho0).  A cell is full
+    when rho >= rho0, or when it was full, all its open neighbours were full (it is inside the
+    liquid, not at a free surface) and rho >= rho_min: the liquid holds a tension of at most
+    c0^2 (rho0 - rho_min) (``vof.tension``) before it cavitates.  Any other cell is at the
+    void's p = 0 with its liquid at rho0 and F = M / (rho0 V dx^2).  ``held`` is updated.
+
+    Returns max |rho/rho0 - 1| over the full cells and the number of non-finite values."""
+    nx, ny = F.shape
+    area = dx * dx
+    c2 = c0 * c0
+    err = 0.0
+    bad = 0
+    for i in range(nx):
+        for j in range(ny):
+            cap = vol_c[i, j] * area
+            new = 0
+            if cap > 0.0:
+                r = M[i, j] / cap
+                if r >= rho0:
+                    new = 1
+                elif held[i, j] == 1 and r >= rho_min and rho_min < rho0 and _interior(held, au, av, i, j):
+                    new = 1
+            held[i, j] |= new << 1
+    for i in range(nx):
+        for j in range(ny):
+            if not math.isfinite(M[i, j]):
+                bad += 1
+            h = held[i, j] >> 1
+            held[i, j] = h
+            cap = vol_c[i, j] * area
+            if h == 1:
+                r = M[i, j] / cap
+                F[i, j] = 1.0
+                rho[i, j] = r
+                p[i, j] = c2 * (r - rho0)
+                e = abs(r / rho0 - 1.0)
+                if not (e <= err):
+                    err = e if math.isfinite(e) else np.inf
+            else:
+                if cap > 0.0:
+                    F[i, j] = min(M[i, j] / (rho0 * cap), 1.0)
+                rho[i, j] = rho0
+                p[i, j] = 0.0
+    return err, bad
+
+
+@njit(**_SER)
+def damped_pressure(p, F, u, v, au, av, vol_c, dx, rho0, c0, alpha, full, pd):
+    """Pressure with acoustic damping for the momentum equation: in full cells
+    pd = p - alpha rho0 c0 dx div(u) (a bulk viscosity alpha c0 dx, the dissipation an upwind
+    acoustic Riemann flux would add; zero in uniform compression, so it leaves a Joukowsky
+    plateau and hydrostatics untouched and only damps grid-scale acoustic noise)."""
+    nx, ny = F.shape
+    k = alpha * rho0 * c0
+    for i in range(nx):
+        for j in range(ny):
+            if F[i, j] >= full and vol_c[i, j] > 0.0:
+                div = (u[i + 1, j] * au[i + 1, j] - u[i, j] * au[i, j]
+                       + v[i, j + 1] * av[i, j + 1] - v[i, j] * av[i, j]) / vol_c[i, j]
+                pd[i, j] = p[i, j] - k * div
+            else:
+                pd[i, j] = 0.0
+
+
+# --- momentum ---------------------------------------------------------------------------------
+@njit(**_SER)
+def _grad_p(pa, pb, fa, fb, dx, full, theta_min):
+    """dp/dn between cell a (low side) and b (high side).  Between two full cells the plain
+    difference; from a full cell to a partly void one (F < 1, p = 0) the free surface, where
+    p = 0, is placed (F_l - 1/2 + F_v) dx from the full cell's centre (ghost fluid, at least
+    theta_min dx; exact for a level surface at any height); between two partly void cells 0."""
+    la = fa >= full
+    lb = fb >= full
+    if la and lb:
+        return (pb - pa) / dx
+    if la:
+        th = max(fa - 0.5 + fb, theta_min)
+        return (0.0 - pa) / (th * dx)
+    if lb:
+        th = max(fb - 0.5 + fa, theta_min)
+        return (pb - 0.0) / (th * dx)
+    return 0.0
+
+
+@njit(**_SER)
+def _minmod(a, b):
+    if a * b <= 0.0:
+        return 0.0
+    return a if abs(a) < abs(b) else b
+
+
+@njit(**_SER)
+def _upwind2(m2, m1, c, p1, p2, vel):
+    """Limited second-order upwind difference (times dx) of a velocity component along a line
+    m2, m1, c, p1, p2 for the advecting velocity vel: the first-order upwind difference plus
+    the smaller (minmod) of the second-order upwind and the central corrections; first order
+    where they disagree (extrema, the edge of the liquid)."""
+    if vel > 0.0:
+        d = c - m1
+        return d + _minmod(0.5 * (d - (m1 - m2)), 0.5 * ((p1 - c) - d))
+    d = p1 - c
+    return d + _minmod(0.5 * (d - (p2 - p1)), 0.5 * ((c - m1) - d))
+
+
+@njit(**_SER)
+def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un, vn, code_u, code_v):
+    """New face velocities (un, vn) from (u, v): pressure gradient over rho0 (acoustic
+    approximation; a face with no open area carries no velocity), gravity on v, limited
+    second-order upwind advection (:func:`_upwind2`) and laminar viscosity (solid neighbours
+    count as no-slip).
+
+    Face codes: 2 next to a full cell or between two cells with F >= 1/2 (the momentum
+    equation with the pressure gradient of :func:`_grad_p`, zero between two partly void
+    cells), 1 wet otherwise (ballistic:
+    gravity and advection only; a face next to a code-2 face is overwritten by
+    :func:`extrapolate`), 0 dry or closed.  Domain edges let
+    liquid out, never in."""
+    nx, ny = F.shape
+    inv = 1.0 / dx
+    nu_dx2 = nu / (dx * dx)
+    # u faces
+    for i in range(nx + 1):
+        for j in range(ny):
+            code_u[i, j] = 0
+            un[i, j] = 0.0
+            if au[i, j] <= 0.0:
+                continue
+            fl = F[i - 1, j] if i > 0 else 0.0
+            fr = F[i, j] if i < nx else 0.0
+            if fl <= feps and fr <= feps:
+                continue
+            liquid = (fl >= 0.5 and fr >= 0.5) or fl >= full or fr >= full
+            code_u[i, j] = 2 if liquid else 1
+            if i == 0 or i == nx:
+                continue  # set below from the inner face
+            uc = u[i, j]
+            vb = 0.25 * (v[i - 1, j] + v[i, j] + v[i - 1, j + 1] + v[i, j + 1])
+            ul = u[i - 1, j]
+            ur = u[i + 1, j]
+            ud = u[i, j - 1] if j > 0 else uc
+            uu = u[i, j + 1] if j < ny - 1 else uc
+            ull = u[i - 2, j] if i > 1 else ul
+            urr = u[i + 2, j] if i < nx - 1 else ur
+            udd = u[i, j - 2] if j > 1 else ud
+            uuu = u[i, j + 2] if j < ny - 2 else uu
+            dudx = _upwind2(ull, ul, uc, ur, urr, uc) * inv
+            dudy = _upwind2(udd, ud, uc, uu, uuu, vb) * inv
+            lap = (ul + ur + ud + uu - 4.0 * uc) * nu_dx2
+            gp = _grad_p(p[i - 1, j], p[i, j], fl, fr, dx, full, theta_min) if liquid else 0.0
+            un[i, j] = uc + dt * (-gp / rho0 - uc * dudx - vb * dudy + lap)
+    for j in range(ny):
+        if code_u[0, j] > 0:
+            un[0, j] = min(un[1, j], 0.0) if nx > 1 else 0.0
+        if code_u[nx, j] > 0:
+            un[nx, j] = max(un[nx - 1, j], 0.0) if nx > 1 else 0.0
+    # v faces
+    for i in range(nx):
+        for j in range(ny + 1):
+            code_v[i, j] = 0
+            vn[i, j] = 0.0
+            if av[i, j] <= 0.0:
+                continue
+            fb = F[i, j - 1] if j > 0 else 0.0
+            ft = F[i, j] if j < ny else 0.0
+            if fb <= feps and ft <= feps:
+                continue
+            liquid = (fb >= 0.5 and ft >= 0.5) or fb >= full or ft >= full
+            code_v[i, j] = 2 if liquid else 1
+            if j == 0 or j == ny:
+                continue
+            vc = v[i, j]
+            ub = 0.25 * (u[i, j - 1] + u[i + 1, j - 1] + u[i, j] + u[i + 1, j])
+            vd = v[i, j - 1]
+            vu = v[i, j + 1]
+            vl = v[i - 1, j] if i > 0 else vc
+            vr = v[i + 1, j] if i < nx - 1 else vc
+            vdd = v[i, j - 2] if j > 1 else vd
+            vuu = v[i, j + 2] if j < ny - 1 else vu
+            vll = v[i - 2, j] if i > 1 else vl
+            vrr = v[i + 2, j] if i < nx - 2 else vr
+            dvdy = _upwind2(vdd, vd, vc, vu, vuu, vc) * inv
+            dvdx = _upwind2(vll, vl, vc, vr, vrr, ub) * inv
+            lap = (vl + vr + vd + vu - 4.0 * vc) * nu_dx2
+            gp = _grad_p(p[i, j - 1], p[i, j], fb, ft, dx, full, theta_min) if liquid else 0.0
+            vn[i, j] = vc + dt * (-gp / rho0 - g - ub * dvdx - vc * dvdy + lap)
+    for i in range(nx):
+        if code_v[i, 0] > 0:
+            vn[i, 0] = min(vn[i, 1], 0.0) if ny > 1 else 0.0
+        if code_v[i, ny] > 0:
+            vn[i, ny] = max(vn[i, ny - 1], 0.0) if ny > 1 else 0.0
+
+
+@njit(**_SER)
+def _neighbour_mean(w, gen, i, j, below):
+    """Sum and count of the 4 same-component neighbours whose generation is below ``below``."""
+    n0, n1 = w.shape
+    s = 0.0
+    k = 0
+    if i > 0 and gen[i - 1, j] < below:
+        s += w[i - 1, j]
+        k += 1
+    if i < n0 - 1 and gen[i + 1, j] < below:
+        s += w[i + 1, j]
+        k += 1
+    if j > 0 and gen[i, j - 1] < below:
+        s += w[i, j - 1]
+        k += 1
+    if j < n1 - 1 and gen[i, j + 1] < below:
+        s += w[i, j + 1]
+        k += 1
+    return s, k
+
+
+@njit(**_SER)
+def extrapolate(w, aper, code, n_pass, gen):
+    """Velocity extension from the liquid faces (code 2): in a first pass every open face next
+    to a liquid face, ballistic or dry, takes the mean of its liquid neighbours (so that the
+    free surface moves with the liquid beneath it, instead of falling freely); then
+    ``n_pass`` passes fill dry open faces from any known neighbour, so that a face that becomes
+    wet starts with the adjacent liquid's velocity.  Other dry faces get 0.  ``gen`` (int16,
+    the shape of w) is work space: the pass in which a face became known.  Only the bounding
+    box of the wet faces, grown by the number of passes, is visited after the first loop.
+    Returns max |w| over the faces."""
+    n0, n1 = w.shape
+    unknown = 1000
+    i0, i1, j0, j1 = n0, -1, n1, -1
+    for i in range(n0):
+        for j in range(n1):
+            c = code[i, j]
+            if c == 0:
+                gen[i, j] = unknown
+                w[i, j] = 0.0
+            else:
+                gen[i, j] = 0 if c == 2 else 1
+                i0 = min(i0, i)
+                i1 = max(i1, i)
+                j0 = min(j0, j)
+                j1 = max(j1, j)
+    if i1 < 0:
+        return 0.0
+    grow = n_pass + 1
+    i0, i1 = max(i0 - grow, 0), min(i1 + grow + 1, n0)
+    j0, j1 = max(j0 - grow, 0), min(j1 + grow + 1, n1)
+    for i in range(i0, i1):
+        for j in range(j0, j1):
+            if gen[i, j] == 0 or aper[i, j] <= 0.0:
+                continue
+            s, k = _neighbour_mean(w, gen, i, j, 1)
+            if k > 0:
+                w[i, j] = s / k
+                if gen[i, j] == unknown:
+                    gen[i, j] = 2
+    for p in range(n_pass):
+        level = 3 + p
+        for i in range(i0, i1):
+            for j in range(j0, j1):
+                if gen[i, j] != unknown or aper[i, j] <= 0.0:
+                    continue
+                s, k = _neighbour_mean(w, gen, i, j, level)
+                if k > 0:
+                    w[i, j] = s / k
+                    gen[i, j] = level
+    vmax = 0.0
+    for i in range(i0, i1):
+        for j in range(j0, j1):
+            if gen[i, j] == unknown or aper[i, j] <= 0.0:
+                w[i, j] = 0.0
+            elif abs(w[i, j]) > vmax:
+                vmax = abs(w[i, j])
+    return vmax
+
+
+# --- wall pressure ----------------------------------------------------------------------------
+@njit(**_SER)
+def probe_pressure(px, py, nxs, nys, p, F, vol, x0, y0, dx, dist, rho0, g, dry_fraction, out):
+    """Pressure at wall points (px, py) with normals (nxs, nys) into the liquid.
+
+    The point q = probe + dist * normal is interpolated bilinearly from the 4 surrounding cell
+    centres, using only open cells whose centre is not more than dx/2 behind the wall line;
+    each liquid cell's (F >= 1/2) pressure is carried to the wall point hydrostatically,
+    p + rho0 g (y_cell - y_probe).  A point reads 0 where the stencil's liquid weight is below
+    1/2 or its F-weighted liquid fraction below ``dry_fraction``."""
+    nx, ny = F.shape
+    for k in range(px.shape[0]):
+        qx = px[k] + dist * nxs[k]
+        qy = py[k] + dist * nys[k]
+        fi = (qx - x0) / dx - 0.5
+        fj = (qy - y0) / dx - 0.5
+        i0 = int(math.floor(fi))
+        j0 = int(math.floor(fj))
+        tx = fi - i0
+        ty = fj - j0
+        wsum = 0.0
+        wliq = 0.0
+        wf = 0.0
+        psum = 0.0
+        for a in range(2):
+            for b in range(2):
+                i = i0 + a
+                j = j0 + b
+                if i < 0 or j < 0 or i >= nx or j >= ny or vol[i, j] <= 0.0:
+                    continue
+                xc = x0 + (i + 0.5) * dx
+                yc = y0 + (j + 0.5) * dx
+                if (xc - px[k]) * nxs[k] + (yc - py[k]) * nys[k] < -0.5 * dx:
+                    continue
+                w = (tx if a == 1 else 1.0 - tx) * (ty if b == 1 else 1.0 - ty)
+                w = max(w, 1e-12)
+                wsum += w
+                wf += w * min(max(F[i, j], 0.0), 1.0)
+                if F[i, j] >= 0.5:
+                    wliq += w
+                    psum += w * (p[i, j] + rho0 * g * (yc - py[k]))
+        if wsum <= 0.0 or wliq < 0.5 * wsum or wf < dry_fraction * wsum:
+            out[k] = 0.0
+        else:
+            out[k] = psum / wliq
+
+
+@njit(**_SER)
+def cell_velocity(u, v, uc, vc):
+    """Cell-centred velocities (mean of the two faces)."""
+    nx, ny = uc.shape
+    for i in range(nx):
+        for j in range(ny):
+            uc[i, j] = 0.5 * (u[i, j] + u[i + 1, j])
+            vc[i, j] = 0.5 * (v[i, j] + v[i, j + 1])

@@ -1,0 +1,311 @@
+"""The finite-volume VOF solver's driver: grid and cut-cell geometry from the scene, one
+explicit acoustic step, wall probes.
+
+Model
+-----
+* Uniform Cartesian grid of square cells (``vof.dx``), staggered (MAC) velocities, covering
+  ``scene.bounds`` (snapped to multiples of dx, so that a wall foot at the origin, a floor at
+  y = 0 or a box edge on a multiple of dx fall on grid lines).  Beyond the domain edges is
+  void: liquid leaves through them (counted in ``diagnostics()['escaped_mass_fraction']`` as a mass
+  fraction) and never comes in.
+* Obstacles by fractional areas and volumes (FAVOR, Hirt & Sicilian 1985): each cell's open
+  area fraction and each face's open length fraction are computed exactly from the solid
+  polygons of the walls (Sutherland-Hodgman clipping; segment/polygon intersection).  A
+  face blocked on either side carries no flux.  Small cut cells: each cell's *capacity*
+  (what its liquid mass and F refer to) is ``max(V, sum of its face fractions / 4)``, which
+  keeps the explicit acoustic step of a sliver cell as stable as that of a full cell (the
+  classic small-cell problem); it enlarges only cells cut to less than a quarter of their
+  faces' mean opening, and it changes smoothly with the wall's position and angle.
+* Single phase, void at p = 0.  The conserved variable is the liquid mass M of every cell.
+  It is transported by direction-split geometric fluxes (PLIC with Youngs normals, line
+  geometry of Scardovelli & Zaleski 2000; the sweep order alternates every step, as in
+  Weymouth & Yue 2010): the volume a face sweeps is the PLIC liquid area of the donor's strip,
+  and the mass flux is that volume times the donor's density, so M is conserved to round-off.
+  The volume fraction follows from the mass: F = min(1, M / (rho0 V)), because liquid at
+  p = 0 has the density rho0.  So F is in [0, 1] by construction and no mass is ever clipped;
+  a cell offered more liquid than it holds at rho0 is full and compressed instead.  (Unlike
+  Weymouth & Yue, F is not advected separately with a dilatation term: under acoustic
+  compression that term made F and M disagree in interface cells.)
+* Acoustic compressibility, explicit: a full cell holds rho = M / V and
+  p = c0^2 (rho - rho0) >= 0; any other cell is at the void's p = 0.  The liquid cannot hold
+  tension: a full cell that expands below rho0 opens void (cavitation at p = 0).  A trapped
+  void (at alpha > 0 between the block, the floor and the overhanging wall) is therefore a
+  cavity at p = 0, with no gas in it: it implodes, and the closing jets give short local
+  pressure spikes that a real air pocket would cushion.
+* Momentum on the faces: pressure gradient over rho0 (the acoustic approximation), gravity,
+  limited second-order upwind advection, laminar viscosity nu, and an acoustic damping
+  ``vof.damping * rho0 c0 dx * div(u)`` added to the pressure of full cells (zero in uniform
+  compression: Joukowsky plateaus and hydrostatics are untouched).  Cells with F >= 1/2 carry
+  their pressure (0 unless full); from a full cell the free surface next to a cell with
+  F < 1/2 is placed (F_l - 1/2 + F_v) dx away (ghost fluid), which is exact for a level
+  surface and continuous when F_v crosses 1/2.  Faces with no such neighbour are ballistic,
+  except next to the liquid, where the velocity is extended from the liquid faces.
+* Symplectic Euler step: velocities from the pressure at t^n, then the mass transport with
+  the new velocities, then the equation of state.  dt = cfl dx / (c0 + max|u|) (and the
+  viscous limit dx^2/(4 nu)); the explicit acoustic update is stable for cfl <= 1/sqrt(2).
+
+Wall pressure: at each probe point, the cells around the point 0.5 dx along the normal
+(bilinear weights; only open cells not behind the wall line), each liquid cell's pressure
+carried hydrostatically to the wall point; 0 where the stencil is dry.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..config import Config
+from ..errors import SimulationError
+from ..probes import ProbeSet
+from ..scene import Scene
+from . import kernels as K
+
+THETA_MIN = 0.5  # smallest free-surface distance (in dx) used in the ghost-fluid gradient
+FEPS = 1e-8  # a cell with F above this wets its faces
+FULL = 1.0 - 1e-9  # a cell this full is liquid with its own pressure; others are at p = 0
+PROBE_DIST = 0.5  # probes interpolate at this many dx along the wall normal
+
+
+class Grid:
+    """The Cartesian grid and its cut-cell geometry."""
+
+    def __init__(self, bounds, dx: float, polygons):
+        xmin, ymin, xmax, ymax = bounds
+        self.dx = dx
+        self.i0 = int(math.floor(xmin / dx + 1e-9))
+        self.j0 = int(math.floor(ymin / dx + 1e-9))
+        self.nx = max(1, int(math.ceil(xmax / dx - 1e-9)) - self.i0)
+        self.ny = max(1, int(math.ceil(ymax / dx - 1e-9)) - self.j0)
+        self.x0 = self.i0 * dx
+        self.y0 = self.j0 * dx
+        self.xc = (self.i0 + np.arange(self.nx) + 0.5) * dx
+        self.yc = (self.j0 + np.arange(self.ny) + 0.5) * dx
+        self.vol, self.au, self.av = open_fractions(polygons, self.x0, self.y0, dx, self.nx, self.ny)
+        # A face next to a fully solid cell is closed whatever its own geometry says.
+        closed = self.vol <= 1e-12
+        self.au[:-1][closed] = 0.0
+        self.au[1:][closed] = 0.0
+        self.av[:, :-1][closed] = 0.0
+        self.av[:, 1:][closed] = 0.0
+        faces = self.au[:-1] + self.au[1:] + self.av[:, :-1] + self.av[:, 1:]
+        self.vol_c = np.where(closed, 0.0, np.maximum(self.vol, 0.25 * faces))
+
+    @property
+    def shape(self):
+        return (self.nx, self.ny)
+
+
+def open_fractions(polygons, x0: float, y0: float, dx: float, nx: int, ny: int):
+    """Open area fraction of every cell [nx, ny] and open length fraction of every u face
+    [nx+1, ny] and v face [nx, ny+1] of the grid with lower-left corner (x0, y0); the solid is
+    the union of the polygons (assumed not to overlap each other)."""
+    cs = np.zeros((nx, ny))
+    us = np.zeros((nx + 1, ny))
+    vs = np.zeros((nx, ny + 1))
+    for poly in polygons:
+        poly = np.ascontiguousarray(poly, dtype=float)
+        K.solid_fractions(poly[:, 0].copy(), poly[:, 1].copy(), x0, y0, dx, nx, ny, cs, us, vs)
+    return np.clip(1.0 - cs, 0.0, 1.0), np.clip(1.0 - us, 0.0, 1.0), np.clip(1.0 - vs, 0.0, 1.0)
+
+
+def liquid_fractions(grid: Grid, fluids, polygons):
+    """Initial F [nx, ny] (liquid area in the open part of each cell over its open area) and the
+    index of the box that supplied it (-1 none), from the fluid boxes (overlaps are capped at
+    F = 1)."""
+    dx = grid.dx
+    area = np.zeros(grid.shape)
+    owner = np.full(grid.shape, -1, dtype=np.int64)
+    xa = grid.x0 + np.arange(grid.nx) * dx
+    ya = grid.y0 + np.arange(grid.ny) * dx
+    for k, box in enumerate(fluids):
+        wx = np.clip(np.minimum(xa + dx, box.x1) - np.maximum(xa, box.x0), 0.0, None)
+        wy = np.clip(np.minimum(ya + dx, box.y1) - np.maximum(ya, box.y0), 0.0, None)
+        rect = np.outer(wx, wy)
+        ii, jj = np.nonzero(rect > 0)
+        solid = np.zeros(ii.size)
+        for poly in polygons:
+            px, py = poly[:, 0].copy(), poly[:, 1].copy()
+            for n, (i, j) in enumerate(zip(ii, jj)):
+                solid[n] += K.polygon_rect_area(px, py, max(xa[i], box.x0), max(ya[j], box.y0),
+                                                min(xa[i] + dx, box.x1), min(ya[j] + dx, box.y1))
+        add = np.clip(rect[ii, jj] - solid, 0.0, None) / (dx * dx)
+        area[ii, jj] += add
+        owner[ii, jj] = np.where(add > 0, k, owner[ii, jj])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        F = np.where(grid.vol > 1e-12, area / np.where(grid.vol > 0, grid.vol, 1.0), 0.0)
+    return np.clip(F, 0.0, 1.0), owner
+
+
+class VOFSolver:
+    """Explicit acoustic finite-volume VOF on cut cells; see the module docstring."""
+
+    name = "vof"
+    element_name = "n_cells"
+
+    def __init__(self, scene: Scene, config: Config, probes: ProbeSet):
+        f = config.fluid
+        self.scene = scene
+        self.probes = probes
+        self.rho0, self.c0, self.nu = f.rho0, f.c0, f.nu
+        self.g = scene.gravity
+        self.dx = config.vof.dx
+        self.cfl = config.vof.cfl
+        self.damping = config.vof.damping
+        self.rho_min = f.rho0 - config.vof.tension / (f.c0 * f.c0)
+        self.dry_fraction = config.probes.dry_fraction
+        self.max_density_error = config.run.max_density_error
+        self.polygons = [np.ascontiguousarray(p, dtype=float) for p in scene.solid_polygons()]
+        t0 = time.perf_counter()
+        self.grid = g = Grid(scene.bounds, self.dx, self.polygons)
+        nx, ny = g.shape
+        self.F, owner = liquid_fractions(g, scene.fluids, self.polygons)
+        self.F[g.vol_c <= 0.0] = 0.0
+        # Hydrostatic pressure below each box's top, uniform velocity of the box.
+        yc = np.broadcast_to(g.yc[None, :], g.shape)
+        p0 = np.zeros(g.shape)
+        for k, box in enumerate(scene.fluids):
+            sel = owner == k
+            p0[sel] = np.maximum(self.rho0 * self.g * (box.y1 - yc[sel]), 0.0)
+        rho = np.where(self.F >= FULL, self.rho0 + p0 / (self.c0 * self.c0), self.rho0)
+        self.M = rho * self.F * g.vol_c * self.dx * self.dx
+        self._box = np.zeros(4, dtype=np.int64)
+        self.held = (self.F >= FULL).astype(np.int8)
+        K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._box)
+        self.u = np.zeros((nx + 1, ny))
+        self.v = np.zeros((nx, ny + 1))
+        for k, box in enumerate(scene.fluids):
+            sel = (owner == k) & (self.F > 0)
+            ii, jj = np.nonzero(sel)
+            self.u[ii, jj] = box.u
+            self.u[ii + 1, jj] = box.u
+            self.v[ii, jj] = box.v
+            self.v[ii, jj + 1] = box.v
+        self.u *= g.au > 0
+        self.v *= g.av > 0
+        self.rho = np.full(g.shape, self.rho0)
+        self.p = np.zeros(g.shape)
+        self._pd = np.zeros(g.shape)
+        self._un = np.zeros_like(self.u)
+        self._vn = np.zeros_like(self.v)
+        self._code_u = np.zeros(self.u.shape, dtype=np.int8)
+        self._code_v = np.zeros(self.v.shape, dtype=np.int8)
+        self._gen_u = np.zeros(self.u.shape, dtype=np.int16)
+        self._gen_v = np.zeros(self.v.shape, dtype=np.int16)
+        self._fluxm = np.zeros((nx + 1, ny + 1))
+        self._uc = np.zeros(g.shape)
+        self._vc = np.zeros(g.shape)
+        self._probe_out = np.zeros(len(probes))
+        self.mass0 = float(math.fsum(self.M.ravel()))
+        self.escaped_mass = 0.0
+        self.time = 0.0
+        self.n_steps = 0
+        self.timers = {"setup": time.perf_counter() - t0, "momentum": 0.0, "advection": 0.0,
+                       "state": 0.0, "probes": 0.0}
+        self._err, bad = K.equation_of_state(self.F, self.M, g.vol_c, g.au, g.av, self.dx, self.rho0, self.c0,
+                                             self.rho_min, self.held, self.rho, self.p)
+        self._vmax = float(max(np.abs(self.u).max(initial=0.0), np.abs(self.v).max(initial=0.0)))
+
+    # --- the solver interface --------------------------------------------------------------
+    @property
+    def n_elements(self) -> int:
+        return int(self.grid.nx * self.grid.ny)
+
+    def stable_dt(self) -> float:
+        """dt = cfl dx / (c0 + max|u|), and at most dx^2 / (4 nu)."""
+        dt = self.cfl * self.dx / (self.c0 + self._vmax)
+        if self.nu > 0:
+            dt = min(dt, 0.25 * self.dx * self.dx / self.nu)
+        return dt
+
+    def advance(self, dt: float) -> None:
+        """One explicit step: momentum, then split VOF/mass transport, then the equation of state."""
+        g = self.grid
+        t0 = time.perf_counter()
+        K.damped_pressure(self.p, self.F, self.u, self.v, g.au, g.av, g.vol_c, self.dx, self.rho0, self.c0,
+                          self.damping, FULL, self._pd)
+        K.momentum(self.u, self.v, self._pd, self.F, g.au, g.av, dt, self.dx, self.rho0, self.g, self.nu,
+                   FULL, THETA_MIN, FEPS, self._un, self._vn, self._code_u, self._code_v)
+        self.u, self._un = self._un, self.u
+        self.v, self._vn = self._vn, self.v
+        vu = K.extrapolate(self.u, g.au, self._code_u, 2, self._gen_u)
+        vv = K.extrapolate(self.v, g.av, self._code_v, 2, self._gen_v)
+        self._vmax = max(vu, vv)
+        t1 = time.perf_counter()
+        order = (0, 1) if self.n_steps % 2 == 0 else (1, 0)
+        for axis in order:
+            vel, aper = (self.u, g.au) if axis == 0 else (self.v, g.av)
+            self.escaped_mass += K.sweep(self.F, self.M, g.vol_c, vel, aper, g.vol, dt, self.dx, axis,
+                                         self._fluxm, self._box)
+            K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._box)
+        t2 = time.perf_counter()
+        self._err, bad = K.equation_of_state(self.F, self.M, g.vol_c, g.au, g.av, self.dx, self.rho0, self.c0,
+                                             self.rho_min, self.held, self.rho, self.p)
+        t3 = time.perf_counter()
+        self.timers["momentum"] += t1 - t0
+        self.timers["advection"] += t2 - t1
+        self.timers["state"] += t3 - t2
+        self.time += dt
+        self.n_steps += 1
+        if bad or not math.isfinite(self._vmax):
+            raise SimulationError(self.time, self.n_steps, f"{bad} cells have a non-finite volume fraction or "
+                                  "mass, or a velocity is not finite", "reduce vof.cfl or check the scene")
+        if not self._err <= self.max_density_error:
+            raise SimulationError(self.time, self.n_steps,
+                                  f"max |rho/rho0 - 1| = {self._err:.3g} exceeds run.max_density_error "
+                                  f"= {self.max_density_error:g}",
+                                  f"reduce vof.cfl (now {self.cfl:g}) or raise fluid.c0 (now {self.c0:g} m/s)")
+
+    def wall_pressure(self) -> np.ndarray:
+        """Pressure [Pa] at every probe point: the liquid cells next to the wall, carried
+        hydrostatically to the wall point (see :func:`kernels.probe_pressure`)."""
+        t0 = time.perf_counter()
+        g = self.grid
+        pr = self.probes
+        K.probe_pressure(pr.xy[:, 0].copy(), pr.xy[:, 1].copy(), pr.normal[:, 0].copy(), pr.normal[:, 1].copy(),
+                         self.p, self.F, g.vol, g.x0, g.y0, self.dx, PROBE_DIST * self.dx, self.rho0, self.g,
+                         self.dry_fraction, self._probe_out)
+        self.timers["probes"] += time.perf_counter() - t0
+        return self._probe_out
+
+    def diagnostics(self) -> dict:
+        """Liquid mass per unit width (in the domain plus what left through its edges, as the SPH
+        solver counts escaped particles), kinetic energy, density error, escaped mass fraction."""
+        K.cell_velocity(self.u, self.v, self._uc, self._vc)
+        inside = float(math.fsum(self.M.ravel()))
+        ke = 0.5 * float(np.sum(self.M * (self._uc ** 2 + self._vc ** 2)))
+        return {"mass": inside + self.escaped_mass, "mass_in_domain": inside, "kinetic_energy": ke,
+                "max_density_error": float(self._err),
+                "escaped_mass_fraction": self.escaped_mass / self.mass0 if self.mass0 > 0 else 0.0,
+                "n_in_walls": 0}
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """Cell fields as [ny, nx] images (row j is y, column i is x): p, u, v (cell-centred), F,
+        rho, open volume fraction; and the cell-centre coordinates x = xc [nx], y = yc [ny]
+        (both names: ``frames`` reads x, y and the XDMF sidecar xc, yc).  float32."""
+        K.cell_velocity(self.u, self.v, self._uc, self._vc)
+        g = self.grid
+        xc, yc = g.xc.astype(np.float32), g.yc.astype(np.float32)
+
+        def image(a):
+            return np.ascontiguousarray(a.T, dtype=np.float32)
+
+        return {"x": xc, "y": yc, "xc": xc.copy(), "yc": yc.copy(),
+                "p": image(self.p), "u": image(self._uc), "v": image(self._vc), "F": image(self.F),
+                "rho": image(self.rho), "open_volume": image(g.vol)}
+
+    def wall_geometry(self) -> dict[str, np.ndarray]:
+        """The outlines of the solid polygons the cut cells were computed from, as points x, y
+        (1D, spacing at most dx/2), like the SPH solver's wall particles."""
+        xs, ys = [], []
+        for poly in self.polygons:
+            closed = np.vstack([poly, poly[:1]])
+            for a, b in zip(closed[:-1], closed[1:]):
+                n = max(1, int(math.ceil(float(np.hypot(*(b - a))) / (0.5 * self.dx))))
+                t = np.arange(n) / n
+                xs.append(a[0] + t * (b[0] - a[0]))
+                ys.append(a[1] + t * (b[1] - a[1]))
+        if not xs:
+            return {"x": np.zeros(0, np.float32), "y": np.zeros(0, np.float32)}
+        return {"x": np.concatenate(xs).astype(np.float32), "y": np.concatenate(ys).astype(np.float32)}
