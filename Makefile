@@ -34,9 +34,10 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
 
-## Speed: particle-steps per second on 1 and all threads, time split per step.
+## Speed: SPH particle-steps/s (time split per step) and VOF cell-steps/s, on 1 and all threads.
 bench: $(STAMP)
 	$(BIN)/python bench/bench_sph.py
+	$(BIN)/python bench/bench_vof.py
 
 ## Regenerate configs/default.yaml and the README's config reference from the schema.
 docs: $(STAMP)

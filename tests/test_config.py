@@ -54,6 +54,7 @@ def test_hash_is_stable_and_sensitive():
     # The other solver's section does not count; derived defaults hash like explicit values.
     assert a.hash() == C.resolve({"vof": {"dx": 0.02}}).hash()
     assert a.hash() == C.resolve({"probes": {"spacing": 0.005}}).hash()
+    assert a.hash() == C.resolve({"run": {"max_density_error": 0.5, "max_steps": 10}}).hash()
     assert C.resolve({"solver": "vof"}).hash() != C.resolve({"solver": "vof", "vof": {"dx": 0.02}}).hash()
     import yaml
 

@@ -108,3 +108,15 @@ def test_dask_executor_gives_the_same_files(tmp_path):
             for key in ("peak_pressure_pa", "peak_force_n_per_m", "impulse_n_s_per_m", "n_steps"):
                 assert a.attrs[key] == b.attrs[key]
             assert (a["wall/pressure"][:] == b["wall/pressure"][:]).all()
+
+
+def test_run_one_skips_a_case_another_process_completed(tmp_path):
+    from wallimpact.sweep import run_one
+
+    tree = {**TINY, "sweep": {"scene.angle_deg": [0]}}
+    run_sweep(tree, out=tmp_path, jobs=1, echo=lambda m: None)
+    _, (case,) = expand(tree)
+    path = tmp_path / "tiny" / "cases" / f"{case.id}.h5"
+    mtime = path.stat().st_mtime_ns
+    res = run_one(case.config.as_dict(), str(path))
+    assert res["status"] == "complete" and res.get("skipped") and path.stat().st_mtime_ns == mtime

@@ -67,6 +67,7 @@ STRUCTURED_DOC = {
 }
 
 SOLVERS = ("sph", "vof")
+GUARD_KEYS = ("max_density_error", "max_steps")
 
 # The schema. Defaults reproduce the paper (Viccione, Bovolin & Pugliese Carratelli), sections 2-4.
 SCHEMA: dict[str, tuple[Field, ...]] = {
@@ -205,10 +206,13 @@ class Config:
         """sha256 (first 16 hex digits) of the canonical JSON of what this case's result depends on.
 
         The section of the solver that does not run is left out (changing a VOF setting does
-        not invalidate an SPH result), and derived defaults are filled in first (a null
-        probes.spacing is sph.d0), so equal results have equal hashes.
+        not invalidate an SPH result), so are the blow-up guards (raising
+        run.max_density_error reruns only the cases it stopped), and derived defaults are
+        filled in first (a null probes.spacing is sph.d0), so equal results have equal hashes.
         """
         tree = self.as_dict()
+        for guard in GUARD_KEYS:  # they only stop a run: a complete result does not depend on them
+            tree["run"].pop(guard, None)
         if tree["probes"]["spacing"] is None:
             tree["probes"]["spacing"] = tree["sph"]["d0"]
         for solver in SOLVERS:

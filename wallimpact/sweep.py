@@ -113,6 +113,9 @@ def run_one(config_tree: dict, path: str, threads: int | None = None) -> dict:
     t0 = time.perf_counter()
     try:
         cfg = resolve(config_tree)
+        if is_complete(Path(path), cfg.hash()):  # another sweep process finished it meanwhile
+            from .output import read_summary
+            return {"status": "complete", "summary": read_summary(path), "wall_time_s": 0.0, "skipped": True}
         summary = run_case(cfg, out_dir=None, path=path, progress=False)
         summary.pop("scene_decisions", None)
         return {"status": "complete", "summary": summary, "wall_time_s": time.perf_counter() - t0}
