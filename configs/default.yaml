@@ -57,6 +57,8 @@ sph:
   alpha: 0.02
   # Acoustic Courant number: dt = cfl * h / (c0 + max|u|). Allowed: a number in (0, 1].
   cfl: 0.25
+  # Wall contact: while a particle's kernel sum is below 1, wall particles entering its support fill void instead of compressing it (fully so below this value, a linear ramp up to 1); 0 switches the correction off. Allowed: a number in [0, 0.99].
+  contact_fill: 0.9
   # Neighbour-list width per particle (grown automatically). Allowed: an integer in [16, 1024].
   max_neighbours: 64
 

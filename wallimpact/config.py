@@ -116,6 +116,9 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
               "with 0 the thin run-up jet goes unstable at c0 = 1400 m/s).", "", 0.0, 1.0),
         Field("cfl", "float", 0.25, "Acoustic Courant number: dt = cfl * h / (c0 + max|u|).", "",
               0.0, 1.0, lo_open=True),
+        Field("contact_fill", "float", 0.9, "Wall contact: while a particle's kernel sum is below 1, wall "
+              "particles entering its support fill void instead of compressing it (fully so below this "
+              "value, a linear ramp up to 1); 0 switches the correction off.", "", 0.0, 0.99),
         Field("max_neighbours", "int", 64, "Neighbour-list width per particle (grown automatically).",
               "", 16, 1024),
     ),

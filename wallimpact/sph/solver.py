@@ -119,6 +119,7 @@ class SPHSolver:
         self.d0 = s.d0
         self.h = s.h_over_d0 * s.d0
         self.delta, self.alpha, self.cfl = s.delta, s.alpha, s.cfl
+        self.fill_lo = s.contact_fill
         self.gx, self.gy = 0.0, -scene.gravity
         self.dry_fraction = config.probes.dry_fraction
         self.max_density_error = config.run.max_density_error
@@ -300,4 +301,4 @@ class SPHSolver:
                              self.uw, self.vw, self.h, self.gx, self.gy, self.rho0, self.b_tait, self.gamma)
         K.fluid_rates(st[X], st[Y], st[U], st[V], st[MASS], self.kind, self.nbr, self.count, self.rho, self.p,
                       self.uw, self.vw, self.h, self.c0, self.rho0, self.delta, self.nu, self.alpha,
-                      self.gx, self.gy, self.ax, self.ay, self.dl)
+                      self.gx, self.gy, self.ax, self.ay, self.dl, self.fill_lo)
