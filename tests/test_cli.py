@@ -149,3 +149,35 @@ def test_frames_panels_share_one_colour_bar(tmp_path):
     assert r.exit_code == 2 and "--times" in r.output
     r = CliRunner().invoke(main, ["frames", str(case), "--times", "0.02", "--out", str(tmp_path / "g.png")])
     assert r.exit_code == 0 and (tmp_path / "g.png").exists()
+
+
+def test_animate_writes_a_gif_and_explains_a_missing_encoder(tmp_path):
+    out = tmp_path / "out"
+    r = CliRunner().invoke(main, ["run", "--out", str(out), "--set", "run.snapshot_dt=0.025", *TINY])
+    assert r.exit_code == 0, r.output
+    case = out / "wall_impact_sph_a+0_v2.h5"
+    from PIL import Image
+
+    from wallimpact.frames import animate
+    gif = animate([case], tmp_path / "a.gif")
+    with Image.open(gif) as im:
+        assert im.n_frames == 3  # snapshots at 0, 0.025, 0.05
+    r = CliRunner().invoke(main, ["frames", str(case), "--times", "0", "--out", str(tmp_path / "f.png"),
+                                  "--animate", str(tmp_path / "a.avi")])
+    assert r.exit_code == 0 and "animation skipped" in r.output
+
+
+def test_verbose_logs_scene_decisions_and_quiet_does_not(tmp_path, caplog):
+    import logging
+
+    with caplog.at_level(logging.DEBUG, logger="wallimpact"):
+        r = CliRunner().invoke(main, ["-v", "run", "--out", str(tmp_path / "o"), *TINY])
+        assert r.exit_code == 0, r.output
+        infos = [rec for rec in caplog.records if rec.levelno == logging.INFO and "scene: wall height" in
+                 rec.getMessage()]
+        assert infos
+        caplog.clear()
+        r = CliRunner().invoke(main, ["-q", "run", "--out", str(tmp_path / "o"), *TINY])
+        assert r.exit_code == 0
+        assert logging.getLogger("wallimpact").getEffectiveLevel() == logging.WARNING
+        assert not [rec for rec in caplog.records if rec.levelno == logging.INFO and rec.name.startswith("wallimpact")]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import sys
 
 import click
@@ -37,11 +38,18 @@ def build_config(config_file, solver, angle, v0, sets):
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="wallimpact")
-def main():
+@click.option("-v", "--verbose", count=True, help="More log messages (-vv: debug).")
+@click.option("-q", "--quiet", is_flag=True, help="Only warnings and errors.")
+def main(verbose, quiet):
     """Liquid impact on planar walls: WCSPH and finite-volume VOF in 2D.
 
     Example:  wallimpact run --angle -30 --v0 4
     """
+    import logging
+    level = logging.WARNING if quiet else (logging.DEBUG if verbose > 1 else logging.INFO if verbose else
+                                           logging.WARNING)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    logging.getLogger("wallimpact").setLevel(level)
 
 
 @main.command()
@@ -70,6 +78,10 @@ def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads):
                   EXIT_BAD_INPUT, as_json)
         numba.set_num_threads(threads)
     from .runner import run_case
+    log = logging.getLogger("wallimpact.run")
+    from .scene import build as build_scene
+    for line in build_scene(config).describe():
+        log.info("scene: %s", line)
     if not as_json:
         sc = config.scene
         what = f"angle {sc.angle_deg:+g} deg, v0 {sc.v0:g} m/s" if sc.kind == "wall_impact" else "custom scene"
@@ -161,7 +173,9 @@ def plot(case_file, out_file):
 @click.option("--times", required=True, help="Comma-separated instants [s]; the nearest snapshots are drawn.")
 @click.option("--out", "out_file", default=None, type=click.Path(dir_okay=False),
               help="Image file (default: beside the first case, <case>_frames.png).")
-def frames_cmd(case_files, times, out_file):
+@click.option("--animate", "animate_file", default=None, type=click.Path(dir_okay=False),
+              help="Also write an animation of every snapshot (.gif with Pillow, .mp4 with ffmpeg).")
+def frames_cmd(case_files, times, out_file, animate_file):
     """Pressure fields at chosen instants, solvers side by side (the paper's Figures 5-6).
 
     Example:  wallimpact frames sph.h5 vof.h5 --times 0.05,0.1,0.2
@@ -181,6 +195,14 @@ def frames_cmd(case_files, times, out_file):
     except (KeyError, OSError) as exc:
         _fail(str(exc).strip("'\""), EXIT_BAD_INPUT)
     click.echo(f"wrote {path}")
+    if animate_file:
+        from .frames import animate
+        try:
+            anim = animate(list(case_files), animate_file)
+        except RuntimeError as exc:
+            click.echo(f"animation skipped: {exc}", err=True)
+        else:
+            click.echo(f"wrote {anim}")
 
 
 @main.command()

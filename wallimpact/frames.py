@@ -48,9 +48,9 @@ def _grid_fields(snap: dict):
     return x, y, {k: orient(v) for k, v in snap.items() if isinstance(v, np.ndarray) and v.ndim == 2}
 
 
-def frames(paths: list[str | Path], times: list[float], out: str | Path, vmin: float | None = None,
+def frames(paths: list[str | Path], times: list[float], out: str | Path | None, vmin: float | None = None,
            vmax: float | None = None):
-    """Draw the panels; returns (image path, figure)."""
+    """Draw the panels; returns (image path, figure).  out=None draws without saving."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -92,8 +92,62 @@ def frames(paths: list[str | Path], times: list[float], out: str | Path, vmin: f
             ax.set_xlabel("x [m]")
             ax.set_ylabel("y [m]")
     fig.colorbar(mappable, ax=axes.ravel().tolist(), label="pressure [Pa]", shrink=0.9)
+    if out is None:
+        return None, fig
     out = Path(out)
     tmp = out.with_name(f".{out.stem}.tmp-{os.getpid()}{out.suffix}")
     fig.savefig(tmp, dpi=140)
     os.replace(tmp, out)
     return out, fig
+
+
+def animate(paths: list[str | Path], out: str | Path, fps: int = 10) -> Path:
+    """An animation of every snapshot of the first file (the others at the nearest instants),
+    with one colour range for all frames.  GIF through Pillow (installed with matplotlib), MP4
+    through ffmpeg when it is on the PATH; raises RuntimeError with the reason otherwise."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    out = Path(out)
+    times = snapshot_times(paths[0])
+    if len(times) < 2:
+        raise RuntimeError(f"{paths[0]} has {len(times)} snapshot(s); an animation needs at least two")
+    suffix = out.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise RuntimeError(f"{out.name}: expected a .gif or .mp4 file name")
+    if suffix == ".mp4" and not animation.writers.is_available("ffmpeg"):
+        raise RuntimeError("no ffmpeg encoder is installed for .mp4 files (a .gif works without one)")
+    # The colour range of all frames together, then every frame rendered with it.
+    lo, hi = np.inf, -np.inf
+    for t in times:
+        _, fig = frames(paths, [float(t)], None)
+        bar = fig.axes[-1]
+        lo, hi = min(lo, bar.get_ylim()[0]), max(hi, bar.get_ylim()[1])
+        plt.close(fig)
+    images = []
+    for t in times:
+        _, fig = frames(paths, [float(t)], None, vmin=lo, vmax=hi)
+        fig.canvas.draw()
+        images.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+        plt.close(fig)
+    tmp = out.with_name(f".{out.stem}.tmp-{os.getpid()}{out.suffix}")
+    if suffix == ".gif":
+        from PIL import Image
+        first, *rest = [Image.fromarray(im) for im in images]
+        first.save(tmp, format="GIF", save_all=True, append_images=rest, duration=int(1000 / fps), loop=0)
+    else:
+        h, w = images[0].shape[:2]
+        fig = plt.figure(figsize=(w / 100, h / 100), dpi=100)
+        ax = fig.add_axes([0, 0, 1, 1])
+        ax.axis("off")
+        shown = ax.imshow(images[0])
+        writer = animation.writers["ffmpeg"](fps=fps)
+        with writer.saving(fig, str(tmp), dpi=100):
+            for im in images:
+                shown.set_data(im)
+                writer.grab_frame()
+        plt.close(fig)
+    os.replace(tmp, out)
+    return out
