@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run table1 table1-paper docs test test-slow bench lint clean
+.PHONY: install run table1 table1-paper figures docs test test-slow bench lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,14 @@ table1: $(STAMP)
 ## The same at the paper's resolution (days of CPU on 2 cores).
 table1-paper: $(STAMP)
 	$(BIN)/wallimpact sweep configs/table1_paper.yaml --out results
+
+## The paper's Figures 5 and 6: pressure fields of both solvers at v0 = 2 m/s, alpha = +-45 deg.
+FRAME_TIMES ?= 0.02,0.05,0.1,0.2
+figures: $(STAMP)
+	$(BIN)/wallimpact sweep configs/figure5.yaml --out results --no-report
+	$(BIN)/wallimpact frames results/figure5/cases/sph.h5 results/figure5/cases/vof.h5 --times $(FRAME_TIMES) --out results/figure5/figure5.png
+	$(BIN)/wallimpact sweep configs/figure6.yaml --out results --no-report
+	$(BIN)/wallimpact frames results/figure6/cases/sph.h5 results/figure6/cases/vof.h5 --times $(FRAME_TIMES) --out results/figure6/figure6.png
 
 ## The test suite (coarse verification cases; a few minutes on 2 cores).
 test: $(STAMP)

@@ -110,7 +110,8 @@ def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads):
 @click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE", help="Override a key in every case.")
 @click.option("--definition", default="quasi_static", show_default=True,
               type=click.Choice(["quasi_static", "instantaneous"]), help="Peak compared with the paper.")
-def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definition):
+@click.option("--no-report", is_flag=True, help="Run the cases only; no Table 1 report.")
+def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definition, no_report):
     """Run every case of a config's sweep: section (resumable), then the report.
 
     Example:  wallimpact sweep configs/table1.yaml --jobs 2
@@ -128,7 +129,7 @@ def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definiti
         _fail(str(exc), EXIT_BAD_INPUT)
     except KeyboardInterrupt:
         _fail("interrupted; complete cases are kept, run the same command again to resume", 130)
-    if status["n_complete"]:
+    if status["n_complete"] and not no_report:
         make_report(status["root"], definition=definition, echo=click.echo)
     click.echo(f"sweep {status['name']}: {status['n_complete']} of {status['n_cases']} cases complete, "
                f"{status['n_failed']} failed; results in {status['root']}")
