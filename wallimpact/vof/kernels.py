@@ -614,7 +614,7 @@ def _neighbour_mean(w, gen, i, j, below):
 
 
 @njit(**_SER)
-def extrapolate(w, aper, code, n_pass, gen):
+def extrapolate(w, aper, code, n_pass, gen, v_extra):
     """Velocity extension from the liquid faces (code 2): in a first pass every open face next
     to a liquid face, ballistic or dry, takes the mean of its liquid neighbours (so that the
     free surface moves with the liquid beneath it, instead of falling freely); then
@@ -622,7 +622,11 @@ def extrapolate(w, aper, code, n_pass, gen):
     wet starts with the adjacent liquid's velocity.  Other dry faces get 0.  ``gen`` (int16,
     the shape of w) is work space: the pass in which a face became known.  Only the bounding
     box of the wet faces, grown by the number of passes, is visited after the first loop.
-    Returns max |w| over the faces."""
+    Faces that are not liquid (spray, ballistic or extended) are limited to the fastest liquid
+    face plus ``v_extra`` (the free-fall speed over the domain height, sqrt(2 g H)): no
+    ballistic motion can be faster, and in cells holding a vanishing amount of liquid the
+    explicit update could otherwise grow without bound (seen: a void face at 1e10 m/s,
+    growing 12% a step, at v0 = 6 m/s, t = 0.29 s).  Returns max |w| over the faces."""
     n0, n1 = w.shape
     unknown = 1000
     i0, i1, j0, j1 = n0, -1, n1, -1
@@ -662,12 +666,21 @@ def extrapolate(w, aper, code, n_pass, gen):
                 if k > 0:
                     w[i, j] = s / k
                     gen[i, j] = level
+    vliq = 0.0
+    for i in range(i0, i1):
+        for j in range(j0, j1):
+            if gen[i, j] == 0 and aper[i, j] > 0.0 and abs(w[i, j]) > vliq:
+                vliq = abs(w[i, j])
+    cap = vliq + v_extra
     vmax = 0.0
     for i in range(i0, i1):
         for j in range(j0, j1):
             if gen[i, j] == unknown or aper[i, j] <= 0.0:
                 w[i, j] = 0.0
-            elif abs(w[i, j]) > vmax:
+                continue
+            if gen[i, j] != 0:
+                w[i, j] = min(max(w[i, j], -cap), cap)
+            if abs(w[i, j]) > vmax:
                 vmax = abs(w[i, j])
     return vmax
 

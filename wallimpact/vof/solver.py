@@ -160,6 +160,8 @@ class VOFSolver:
         t0 = time.perf_counter()
         self.grid = g = Grid(scene.bounds, self.dx, self.polygons)
         nx, ny = g.shape
+        # Speed limit of non-liquid faces above the fastest liquid one: free fall over the domain.
+        self._v_extra = math.sqrt(2.0 * max(self.g, 0.0) * (scene.bounds[3] - scene.bounds[1])) + 1e-3
         self.F, owner = liquid_fractions(g, scene.fluids, self.polygons)
         self.F[g.vol_c <= 0.0] = 0.0
         # Hydrostatic pressure below each box's top, uniform velocity of the box.
@@ -229,8 +231,8 @@ class VOFSolver:
                    FULL, THETA_MIN, FEPS, self._un, self._vn, self._code_u, self._code_v)
         self.u, self._un = self._un, self.u
         self.v, self._vn = self._vn, self.v
-        vu = K.extrapolate(self.u, g.au, self._code_u, 2, self._gen_u)
-        vv = K.extrapolate(self.v, g.av, self._code_v, 2, self._gen_v)
+        vu = K.extrapolate(self.u, g.au, self._code_u, 2, self._gen_u, self._v_extra)
+        vv = K.extrapolate(self.v, g.av, self._code_v, 2, self._gen_v, self._v_extra)
         self._vmax = max(vu, vv)
         t1 = time.perf_counter()
         order = (0, 1) if self.n_steps % 2 == 0 else (1, 0)
