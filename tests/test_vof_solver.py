@@ -352,3 +352,19 @@ def test_blow_up_raises_a_simulation_error():
     with pytest.raises(SimulationError):
         for _ in range(20000):
             solver.advance(3.0 * solver.stable_dt())
+
+
+def test_non_liquid_face_velocities_are_limited():
+    """A ballistic face (code 1) next to liquid takes the liquid's velocity; one far from it,
+    holding a runaway value, is cut to the fastest liquid face plus the free-fall speed."""
+    from wallimpact.vof import kernels as VK
+
+    w = np.zeros((8, 8))
+    code = np.zeros((8, 8), dtype=np.int8)
+    aper = np.ones((8, 8))
+    gen = np.zeros((8, 8), dtype=np.int16)
+    w[2, 2], code[2, 2] = 1.5, 2       # liquid
+    w[6, 6], code[6, 6] = 1e10, 1      # ballistic spray, far from the liquid
+    vmax = VK.extrapolate(w, aper, code, 2, gen, 3.0)
+    assert w[2, 2] == 1.5
+    assert abs(w[6, 6]) <= 1.5 + 3.0 and vmax <= 4.5
