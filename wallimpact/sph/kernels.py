@@ -266,7 +266,7 @@ def fluid_rates(x, y, u, v, mass, kind, nbr, count, rho, p, uw, vw,
             ddx = xi - x[j]
             ddy = yi - y[j]
             r2 = ddx * ddx + ddy * ddy
-            tq = 1.0 - 0.5 * math.sqrt(r2) / h
+            tq = max(1.0 - 0.5 * math.sqrt(r2) / h, 0.0)  # Wendland C2 inline: t = 1 - q/2
             f = fcoef * tq * tq * tq
             rhoj = rho[j]
             mj = mass[j]
