@@ -353,18 +353,20 @@ def correct(kind, dt, x0, y0, u0, v0, l0, ax, ay, dl, x, y, u, v, logr, xmin, ym
 
 
 @njit(cache=True)
-def step_limits(kind, u, v, ax, ay, logr):
-    """(max |u|, max |a|, max |rho/rho0 - 1|) over fluid particles."""
+def step_limits(kind, u, v, ax, ay, logr, dlogr):
+    """(max |u|, max |a|, max |rho/rho0 - 1|, max |d log(rho)/dt|) over fluid particles."""
     vmax2 = 0.0
     amax2 = 0.0
     emax = 0.0
+    dmax = 0.0
     for i in range(u.shape[0]):
         if kind[i] != FLUID:
             continue
         vmax2 = max(vmax2, u[i] * u[i] + v[i] * v[i])
         amax2 = max(amax2, ax[i] * ax[i] + ay[i] * ay[i])
         emax = max(emax, abs(math.expm1(logr[i])))
-    return math.sqrt(vmax2), math.sqrt(amax2), emax
+        dmax = max(dmax, abs(dlogr[i]))
+    return math.sqrt(vmax2), math.sqrt(amax2), emax, dmax
 
 
 # --- Wall probes ------------------------------------------------------------------------------

@@ -170,7 +170,7 @@ class SPHSolver:
         self.timers = {"neighbours": 0.0, "forces": 0.0, "integration": 0.0, "probes": 0.0}
         self._probe_out = np.zeros(len(probes))
         self._rates_time = None
-        self._limits = (0.0, 0.0, 0.0)
+        self._limits = (0.0, 0.0, 0.0, 0.0)
         self._prepare()
 
     # --- the solver interface --------------------------------------------------------------
@@ -179,11 +179,19 @@ class SPHSolver:
         return self.n_fluid
 
     def stable_dt(self) -> float:
-        """dt = min(cfl h/(c0 + max|u|), 0.25 sqrt(h/max|a|), 0.125 h^2/nu) at the current state."""
-        vmax, amax, _ = self._limits
+        """dt = min(cfl h/(c0 + max|u|), 0.25 sqrt(h/max|a|), 0.125 h^2/nu, 0.01/max|dl/dt|).
+
+        The last limit (at most 1% density change per step) is idle in ordinary flow (at
+        c0 = 120 m/s, v0 = 4 m/s it is ~1.3x the acoustic limit) and takes over only in a
+        violent void collapse: at alpha = +40 deg, v0 = 4 m/s, c0 = 120 m/s the liquid
+        crushed into the wall's foot reached |rho/rho0 - 1| = 0.53 without it.
+        """
+        vmax, amax, _, dlmax = self._limits
         dt = self.cfl * self.h / (self.c0 + vmax)
         if amax > 0:
             dt = min(dt, 0.25 * math.sqrt(self.h / amax))
+        if dlmax > 0:
+            dt = min(dt, 0.01 / dlmax)
         if self.nu > 0:
             dt = min(dt, 0.125 * self.h * self.h / self.nu)
         return dt
@@ -292,7 +300,7 @@ class SPHSolver:
         t1 = time.perf_counter()
         self._rates()
         self.timers["forces"] += time.perf_counter() - t1
-        self._limits = K.step_limits(self.kind, st[U], st[V], self.ax, self.ay, st[LOGR])
+        self._limits = K.step_limits(self.kind, st[U], st[V], self.ax, self.ay, st[LOGR], self.dl)
 
     def _rates(self) -> None:
         st = self.state
