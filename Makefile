@@ -31,9 +31,9 @@ table1-paper: $(STAMP)
 FRAME_TIMES ?= 0.02,0.05,0.1,0.2
 figures: $(STAMP)
 	$(BIN)/wallimpact sweep configs/figure5.yaml --out results --no-report
-	$(BIN)/wallimpact frames results/figure5/cases/sph.h5 results/figure5/cases/vof.h5 --times $(FRAME_TIMES) --out results/figure5/figure5.png
+	$(BIN)/wallimpact frames results/figure5/cases/sph.h5 results/figure5/cases/vof.h5 --times $(FRAME_TIMES) --xlim -1.5,1 --out results/figure5/figure5.png
 	$(BIN)/wallimpact sweep configs/figure6.yaml --out results --no-report
-	$(BIN)/wallimpact frames results/figure6/cases/sph.h5 results/figure6/cases/vof.h5 --times $(FRAME_TIMES) --out results/figure6/figure6.png
+	$(BIN)/wallimpact frames results/figure6/cases/sph.h5 results/figure6/cases/vof.h5 --times $(FRAME_TIMES) --xlim -1.5,1 --out results/figure6/figure6.png
 
 ## The test suite (coarse verification cases; a few minutes on 2 cores).
 test: $(STAMP)

@@ -176,7 +176,8 @@ def plot(case_file, out_file):
               help="Image file (default: beside the first case, <case>_frames.png).")
 @click.option("--animate", "animate_file", default=None, type=click.Path(dir_okay=False),
               help="Also write an animation of every snapshot (.gif with Pillow, .mp4 with ffmpeg).")
-def frames_cmd(case_files, times, out_file, animate_file):
+@click.option("--xlim", default=None, help="Show only x0,x1 [m], e.g. -1.5,1 around the wall.")
+def frames_cmd(case_files, times, out_file, animate_file, xlim):
     """Pressure fields at chosen instants, solvers side by side (the paper's Figures 5-6).
 
     Example:  wallimpact frames sph.h5 vof.h5 --times 0.05,0.1,0.2
@@ -191,8 +192,15 @@ def frames_cmd(case_files, times, out_file, animate_file):
     if not ts:
         _fail(f"--times: {times!r} is not allowed; expected at least one instant", EXIT_BAD_INPUT)
     out = out_file or str(case_files[0]).rsplit(".", 1)[0] + "_frames.png"
+    limits = None
+    if xlim:
+        try:
+            limits = tuple(float(v) for v in xlim.split(","))
+            assert len(limits) == 2 and limits[0] < limits[1]
+        except (ValueError, AssertionError):
+            _fail(f"--xlim: {xlim!r} is not allowed; expected x0,x1 with x0 < x1, e.g. -1.5,1", EXIT_BAD_INPUT)
     try:
-        path, _ = frames(list(case_files), ts, out)
+        path, _ = frames(list(case_files), ts, out, xlim=limits)
     except (KeyError, OSError) as exc:
         _fail(str(exc).strip("'\""), EXIT_BAD_INPUT)
     click.echo(f"wrote {path}")

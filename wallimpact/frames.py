@@ -49,7 +49,7 @@ def _grid_fields(snap: dict):
 
 
 def frames(paths: list[str | Path], times: list[float], out: str | Path | None, vmin: float | None = None,
-           vmax: float | None = None):
+           vmax: float | None = None, xlim: tuple[float, float] | None = None):
     """Draw the panels; returns (image path, figure).  out=None draws without saving."""
     import matplotlib
     matplotlib.use("Agg")
@@ -83,11 +83,14 @@ def frames(paths: list[str | Path], times: list[float], out: str | Path | None, 
                 if "open_volume" in fields:
                     ax.contourf(x, y, fields["open_volume"], levels=[-0.1, 0.5], colors=["0.6"])
             else:
-                mappable = ax.scatter(s["x"], s["y"], c=s["p"], s=1.0, cmap="jet", vmin=lo, vmax=hi,
+                mappable = ax.scatter(s["x"], s["y"], c=s["p"], s=4.0 if len(s["x"]) < 20000 else 1.0, cmap="jet",
+                                      vmin=lo, vmax=hi,
                                       linewidths=0)
                 if "walls" in s and s["walls"]["x"].ndim == 1:
                     ax.scatter(s["walls"]["x"], s["walls"]["y"], s=0.5, c="0.5", linewidths=0)
             ax.set_aspect("equal")
+            if xlim is not None:
+                ax.set_xlim(*xlim)
             ax.set_title(f"{s['solver'].upper()}  t = {s['time']:.3f} s", fontsize=9)
             ax.set_xlabel("x [m]")
             ax.set_ylabel("y [m]")
