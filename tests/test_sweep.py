@@ -53,8 +53,11 @@ def test_resume_skips_complete_reruns_changed_and_failed(tmp_path):
     # A changed config changes the hash: the case reruns.
     s3 = run_sweep(tree, out=tmp_path, jobs=1, overrides={"run.t_end": 0.03}, echo=lambda m: None)
     assert s3["n_skipped"] == 0 and s3["n_complete"] == 2
+    before = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "tiny" / "cases").glob("*.h5")}
     s4 = run_sweep(tree, out=tmp_path, jobs=1, force=True, overrides={"run.t_end": 0.03}, echo=lambda m: None)
     assert s4["n_skipped"] == 0
+    after = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "tiny" / "cases").glob("*.h5")}
+    assert set(after) == set(before) and all(after[k] > before[k] for k in before)  # really rerun
 
 
 def test_a_failing_case_does_not_stop_the_others(tmp_path):

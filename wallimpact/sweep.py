@@ -103,8 +103,10 @@ def is_complete(path: Path, config_hash: str) -> bool:
         return False
 
 
-def run_one(config_tree: dict, path: str, threads: int | None = None) -> dict:
-    """Run one case in this process (the unit of work sent to a worker or a Dask cluster)."""
+def run_one(config_tree: dict, path: str, threads: int | None = None, force: bool = False) -> dict:
+    """Run one case in this process (the unit of work sent to a worker or a Dask cluster).
+
+    Unless ``force``, a case that another sweep process completed meanwhile is not rerun."""
     if threads is not None:
         import numba
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
@@ -113,7 +115,7 @@ def run_one(config_tree: dict, path: str, threads: int | None = None) -> dict:
     t0 = time.perf_counter()
     try:
         cfg = resolve(config_tree)
-        if is_complete(Path(path), cfg.hash()):  # another sweep process finished it meanwhile
+        if not force and is_complete(Path(path), cfg.hash()):  # another sweep process finished it meanwhile
             from .output import read_summary
             return {"status": "complete", "summary": read_summary(path), "wall_time_s": 0.0, "skipped": True}
         summary = run_case(cfg, out_dir=None, path=path, progress=False)
@@ -237,9 +239,9 @@ def run_sweep(tree: dict, out: str | Path = "results", jobs: int | None = None, 
         if not todo:
             pass
         elif executor == "dask":
-            _run_dask(todo, scheduler, record, bar)
+            _run_dask(todo, scheduler, record, bar, force)
         else:
-            _run_local(todo, jobs, threads, record, bar)
+            _run_local(todo, jobs, threads, record, bar, force)
     except KeyboardInterrupt:
         bar.close()
         log.write(event="interrupted")
@@ -254,19 +256,20 @@ def run_sweep(tree: dict, out: str | Path = "results", jobs: int | None = None, 
     return status
 
 
-def _run_local(todo, jobs, threads, record, bar):
+def _run_local(todo, jobs, threads, record, bar, force=False):
     if jobs == 1:
         for case, path in todo:
             bar.running = 1
             bar.show()
-            record(case, run_one(case.config.as_dict(), str(path), threads))
+            record(case, run_one(case.config.as_dict(), str(path), threads, force))
         return
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
     ctx = mp.get_context("spawn")  # fresh interpreters: Numba reads NUMBA_NUM_THREADS at import
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_worker_init,
                              initargs=(threads,)) as pool:
-        futures = {pool.submit(run_one, case.config.as_dict(), str(path), None): case for case, path in todo}
+        futures = {pool.submit(run_one, case.config.as_dict(), str(path), None, force): case
+                   for case, path in todo}
         bar.running = min(jobs, len(todo))
         bar.show()
         try:
@@ -284,7 +287,7 @@ def _run_local(todo, jobs, threads, record, bar):
             raise
 
 
-def _run_dask(todo, scheduler, record, bar):
+def _run_dask(todo, scheduler, record, bar, force=False):
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
@@ -293,7 +296,7 @@ def _run_dask(todo, scheduler, record, bar):
     if not scheduler:
         raise ConfigError("--scheduler: missing; expected the address of a Dask scheduler, e.g. tcp://host:8786")
     with Client(scheduler) as client:
-        futures = {client.submit(run_one, case.config.as_dict(), str(path.resolve()), 1, pure=False): case
+        futures = {client.submit(run_one, case.config.as_dict(), str(path.resolve()), 1, force, pure=False): case
                    for case, path in todo}
         bar.running = len(todo)
         for fut in as_completed(list(futures)):
