@@ -181,3 +181,35 @@ def test_verbose_logs_scene_decisions_and_quiet_does_not(tmp_path, caplog):
         assert r.exit_code == 0
         assert logging.getLogger("wallimpact").getEffectiveLevel() == logging.WARNING
         assert not [rec for rec in caplog.records if rec.levelno == logging.INFO and rec.name.startswith("wallimpact")]
+
+
+def test_every_subcommand_help_has_an_example():
+    for name in main.commands:
+        r = CliRunner().invoke(main, [name, "--help"])
+        assert r.exit_code == 0 and "Example:" in r.output, name
+
+
+def test_vof_xdmf_is_a_2d_mesh_with_its_cell_fields(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    out = tmp_path / "out"
+    r = CliRunner().invoke(main, ["run", "--solver", "vof", "--out", str(out), "--json", "--set", "vof.dx=0.05",
+                                  "--set", "run.snapshot_dt=0.025", *TINY])
+    assert r.exit_code == 0, r.output
+    s = json.loads(r.output.strip().splitlines()[-1])
+    root = ET.parse(s["xdmf"]).getroot()
+    grids = root.findall("./Domain/Grid/Grid")
+    assert len(grids) == 3
+    with h5py.File(s["output"]) as f:
+        for g in grids:
+            topo = g.find("Topology")
+            assert topo.get("TopologyType") == "2DCoRectMesh"
+            ny1, nx1 = (int(v) for v in topo.get("Dimensions").split())
+            names = {a.get("Name") for a in g.findall("Attribute")}
+            assert {"p", "u", "v", "F", "open_volume"} <= names
+            for a in g.findall("Attribute"):
+                assert a.get("Center") == "Cell"
+                item = a.find("DataItem")
+                fname, path = item.text.split(":")
+                assert f[path].shape == (ny1 - 1, nx1 - 1)
+                assert tuple(int(d) for d in item.get("Dimensions").split()) == f[path].shape
