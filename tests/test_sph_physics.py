@@ -76,3 +76,19 @@ def test_paper_scene_extremes_are_stable(angle):
     assert s["max_density_error"] < 0.2
     assert s["mass_relative_change"] == 0.0
     assert np.isfinite(s["peak_pressure_pa"]) and s["peak_pressure_pa"] > 0
+
+
+def test_water_hammer_after_a_gap_gives_rho0_c0_v0():
+    """The same column starting 0.02 m (2 d0) from the wall: the wall pressure plateau (after the
+    contact at ~0.1 s, before the relief at 0.2 s) is rho0 c0 v (1 + (gamma + 1)/4 M) = 4080 Pa
+    within 5%.  Without the wall-contact correction (sph.contact_fill = 0) the first particle
+    layer was compressed while it closed the gap and the plateau read 5381 Pa (+32%)."""
+    tree = hammer(t_end=0.15)
+    tree["scene"]["fluid"][0]["box"] = [-0.02, 0.0, 0.98, 0.1]
+    cfg = C.resolve(tree, {"sph.alpha": 0.0})
+    solver, rec, _ = _series(cfg)
+    res = rec.result(0.005)["series"]
+    t = res["time"]
+    plateau = res["pressure_mean"][(t > 0.11) & (t < 0.15)].mean()
+    assert abs(plateau / 4080.0 - 1) < 0.05
+    assert solver.diagnostics()["n_in_walls"] == 0
