@@ -35,13 +35,14 @@ def wendland_w(r, h):
 
 
 @njit(**_SER)
-def wendland_f(r, h):
-    """F(r) = W'(r)/r = -5 * 7/(4 pi h^4) (1 - q/2)^3, so that grad W = F * dx."""
-    q = r / h
-    if q >= 2.0:
-        return 0.0
-    t = 1.0 - 0.5 * q
-    return -5.0 * 7.0 / (4.0 * math.pi * h * h * h * h) * t * t * t
+def wendland_wf(r, h):
+    """(W(r), F(r) = W'(r)/r) together, so that grad W = F * dx; F = -5 * 7/(4 pi h^4) (1 - q/2)^3.
+
+    The force kernel uses this one function, so the tests of W and F test what it computes."""
+    t = max(1.0 - 0.5 * r / h, 0.0)
+    c = 7.0 / (4.0 * math.pi * h * h)
+    t3 = t * t * t
+    return c * t3 * t * (5.0 - 4.0 * t), -5.0 * c / (h * h) * t3
 
 
 @njit(parallel=True, cache=True)
@@ -50,8 +51,7 @@ def kernel_values(r, h):
     w = np.empty_like(r)
     f = np.empty_like(r)
     for k in prange(r.shape[0]):
-        w[k] = wendland_w(r[k], h)
-        f[k] = wendland_f(r[k], h)
+        w[k], f[k] = wendland_wf(r[k], h)
     return w, f
 
 
@@ -240,9 +240,7 @@ def fluid_rates(x, y, u, v, mass, kind, nbr, count, rho, p, uw, vw,
     eta2 = 0.01 * h * h
     dhc = delta * h * c0
     hyd = rho0 / (c0 * c0)
-    wcoef = 7.0 / (4.0 * math.pi * h * h)
-    fcoef = -5.0 * 7.0 / (4.0 * math.pi * h * h * h * h)
-    w0 = wcoef
+    w0 = 7.0 / (4.0 * math.pi * h * h)  # W(0)
     for i in prange(n):
         if kind[i] != FLUID:
             ax[i] = 0.0
@@ -266,12 +264,11 @@ def fluid_rates(x, y, u, v, mass, kind, nbr, count, rho, p, uw, vw,
             ddx = xi - x[j]
             ddy = yi - y[j]
             r2 = ddx * ddx + ddy * ddy
-            tq = max(1.0 - 0.5 * math.sqrt(r2) / h, 0.0)  # Wendland C2 inline: t = 1 - q/2
-            f = fcoef * tq * tq * tq
+            w, f = wendland_wf(math.sqrt(r2), h)
             rhoj = rho[j]
             mj = mass[j]
             vol = mj / rhoj
-            gam += vol * wcoef * tq * tq * tq * tq * (5.0 - 4.0 * tq)
+            gam += vol * w
             if kind[j] == FLUID:
                 dux = ui - u[j]
                 duy = vi - v[j]
