@@ -4,7 +4,10 @@ Runs the paper scene at d0 = 0.005 m (80,000 fluid particles) for a fixed number
 predictor-corrector steps (two force evaluations each) on 1 thread and on all threads,
 after a warm-up that compiles and caches the kernels, and prints particle-steps per
 second and the time per step split into neighbour search (sort + list), forces and
-integration.  Usage: python bench/bench_sph.py [--steps N] [--d0 D]
+integration.  The machine is a shared virtual one whose speed varies from minute to
+minute (up to 2x seen), so each thread count is measured ``--repeats`` times, alternating,
+and the best and the median repeat are printed; the best is the figure the README quotes.
+Usage: python bench/bench_sph.py [--steps N] [--d0 D] [--repeats R]
 """
 
 import argparse
@@ -20,14 +23,19 @@ from wallimpact.scene import build
 from wallimpact.sph.solver import SPHSolver
 
 
-def measure(threads: int, steps: int, d0: float) -> dict:
-    numba.set_num_threads(threads)
+def make_solver(d0: float) -> SPHSolver:
     cfg = C.resolve({"scene": {"angle_deg": 0.0, "v0": 4.0}, "sph": {"d0": d0}})
     scene = build(cfg)
     solver = SPHSolver(scene, cfg, build_probes(scene, d0))
-    for _ in range(3):  # warm-up
+    for _ in range(3):  # warm-up: compiles (or loads) the kernels
         solver.advance(solver.stable_dt())
         solver.wall_pressure()
+    return solver
+
+
+def measure(solver: SPHSolver, threads: int, steps: int) -> dict:
+    numba.set_num_threads(threads)
+    solver.advance(solver.stable_dt())
     for k in solver.timers:
         solver.timers[k] = 0.0
     t0 = time.perf_counter()
@@ -45,17 +53,26 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--d0", type=float, default=0.005)
+    ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    solver = make_solver(args.d0)
+    thread_counts = sorted({1, numba.config.NUMBA_NUM_THREADS})
+    runs = {t: [] for t in thread_counts}
+    for _ in range(args.repeats):
+        for threads in thread_counts:
+            runs[threads].append(measure(solver, threads, args.steps))
     results = []
-    for threads in sorted({1, numba.config.NUMBA_NUM_THREADS}):
-        r = measure(threads, args.steps, args.d0)
+    for threads in thread_counts:
+        rs = sorted(runs[threads], key=lambda r: -r["particle_steps_per_s"])
+        r = dict(rs[0], median_particle_steps_per_s=rs[len(rs) // 2]["particle_steps_per_s"])
         results.append(r)
         if not args.json:
             split = ", ".join(f"{k} {v:.2f}" for k, v in r["ms_per_step"].items())
             print(f"SPH d0={args.d0:g}: {r['n_fluid']} fluid + {r['n_wall']} wall particles, {threads} thread(s): "
-                  f"{r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s "
-                  f"({1e3 * r['wall_s'] / r['steps']:.1f} ms/step: {split} ms)")
+                  f"{r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s best of {args.repeats} "
+                  f"(median {r['median_particle_steps_per_s'] / 1e6:.2f}; best: "
+                  f"{1e3 * r['wall_s'] / r['steps']:.1f} ms/step: {split} ms)")
     if len(results) == 2 and not args.json:
         print(f"speed-up 1 -> {results[1]['threads']} threads: "
               f"{results[1]['particle_steps_per_s'] / results[0]['particle_steps_per_s']:.2f}x")

@@ -119,10 +119,17 @@ def build_neighbours(x, y, kind, start, xmin, ymin, cell_size, ncx, ncy, support
     Fluid particles list every fluid and wall particle within ``support``; wall particles
     list only fluid ones (all the wall extrapolation needs).  ``count[i]`` may exceed
     ``nbr.shape[1]``: the caller then grows the list and calls again.  Returns max count.
+
+    Measured alternatives (80,000 particles, one core): a half list, each fluid pair once
+    with the rates scattered to both, made the rate evaluation slower (16.3 against 11.8 ms:
+    the scattered writes keep the rate loop from vectorising); a branch-free compaction of
+    the candidates made this search slower (12.6 against 10.5 ms); cells of h rather than
+    2h (a 5 x 5 search, 30% fewer candidates) made it faster (10.5 against 14.6 ms).
     """
     n = x.shape[0]
     width = nbr.shape[1]
     s2 = support * support
+    reach = int(math.ceil(support / cell_size - 1e-9))  # cells to search on each side
     for i in prange(n):
         if kind[i] == ESCAPED:
             count[i] = 0
@@ -130,22 +137,26 @@ def build_neighbours(x, y, kind, start, xmin, ymin, cell_size, ncx, ncy, support
         ix = min(max(int((x[i] - xmin) / cell_size), 0), ncx - 1)
         iy = min(max(int((y[i] - ymin) / cell_size), 0), ncy - 1)
         wall_i = kind[i] == WALL
+        xi = x[i]
+        yi = y[i]
         c_n = 0
-        for jy in range(max(iy - 1, 0), min(iy + 2, ncy)):
+        jx0 = max(ix - reach, 0)
+        jx1 = min(ix + reach, ncx - 1)
+        for jy in range(max(iy - reach, 0), min(iy + reach + 1, ncy)):
             row = jy * ncx
-            for jx in range(max(ix - 1, 0), min(ix + 2, ncx)):
-                c = row + jx
-                for j in range(start[c], start[c + 1]):
-                    if j == i:
-                        continue
-                    if wall_i and kind[j] != FLUID:
-                        continue
-                    ddx = x[i] - x[j]
-                    ddy = y[i] - y[j]
-                    if ddx * ddx + ddy * ddy < s2:
-                        if c_n < width:
-                            nbr[i, c_n] = j
-                        c_n += 1
+            # the cells of a row are one contiguous range of the sorted particles
+            for j in range(start[row + jx0], start[row + jx1 + 1]):
+                kj = kind[j]
+                if kj == ESCAPED:
+                    continue
+                if j == i or (wall_i and kj != FLUID):
+                    continue
+                ddx = xi - x[j]
+                ddy = yi - y[j]
+                if ddx * ddx + ddy * ddy < s2:
+                    if c_n < width:
+                        nbr[i, c_n] = j
+                    c_n += 1
         count[i] = c_n
     mx = 0
     for i in range(n):
@@ -154,23 +165,41 @@ def build_neighbours(x, y, kind, start, xmin, ymin, cell_size, ncx, ncy, support
 
 
 # --- Equation of state (Tait, paper eq. 6) in terms of l = log(rho/rho0) ------------------------
+# Columns of the packed particle array the rate kernel reads: one 64-byte row per particle.
+PX, PY, PU, PV, PRHO, PP, PM, PIR = range(8)
+
+
 @njit(parallel=True, cache=True)
-def equation_of_state(logr, kind, rho0, b_tait, gamma, rho, p):
-    """rho = rho0 exp(l);  p = B ((rho/rho0)^gamma - 1) = B expm1(gamma l),  B = c0^2 rho0 / gamma."""
+def equation_of_state(x, y, u, v, mass, logr, kind, rho0, b_tait, gamma, rho, p, pk):
+    """rho = rho0 exp(l);  p = B ((rho/rho0)^gamma - 1) = B expm1(gamma l),  B = c0^2 rho0 / gamma.
+
+    Also fills the fluid rows of the packed array pk[i] = (x, y, u, v, rho, p, m, 1/rho)."""
     for i in prange(logr.shape[0]):
         if kind[i] == FLUID:
-            rho[i] = rho0 * math.exp(logr[i])
-            p[i] = b_tait * math.expm1(gamma * logr[i])
+            r = rho0 * math.exp(logr[i])
+            pr = b_tait * math.expm1(gamma * logr[i])
+            rho[i] = r
+            p[i] = pr
+            pk[i, PX] = x[i]
+            pk[i, PY] = y[i]
+            pk[i, PU] = u[i]
+            pk[i, PV] = v[i]
+            pk[i, PRHO] = r
+            pk[i, PP] = pr
+            pk[i, PM] = mass[i]
+            pk[i, PIR] = 1.0 / r
     return rho, p
 
 
 @njit(parallel=True, cache=True)
-def wall_extrapolation(x, y, u, v, kind, nbr, count, rho, p, uw, vw, h, gx, gy, rho0, b_tait, gamma):
+def wall_extrapolation(x, y, u, v, mass, kind, nbr, count, rho, p, h, gx, gy, rho0, b_tait, gamma, pk):
     """Adami et al. (2012) wall state for each wall particle w from its fluid neighbours f:
 
     p_w = [sum_f p_f W_wf + (g - a_w) . sum_f rho_f (x_w - x_f) W_wf] / sum_f W_wf   (a_w = 0)
     rho_w from the inverse Tait equation;  u_w = 2 u_wall - u~ = -sum u_f W / sum W  (no slip).
-    Wall particles with no fluid neighbour keep p = 0, rho = rho0.
+    Wall particles with no fluid neighbour keep p = 0, rho = rho0.  The wall rows of the
+    packed array get (x, y, u_w, v_w, rho_w, p_w, m, 1/rho_w): the velocity there is the
+    no-slip one, which is what the viscous term of their fluid neighbours uses.
     """
     n = x.shape[0]
     for i in prange(n):
@@ -189,25 +218,37 @@ def wall_extrapolation(x, y, u, v, kind, nbr, count, rho, p, uw, vw, h, gx, gy, 
             sp += (p[j] + rho[j] * (gx * ddx + gy * ddy)) * w
             su += u[j] * w
             sv += v[j] * w
+        pw = 0.0
+        rw = rho0
+        uw = 0.0
+        vw = 0.0
         if sw > 1e-12:
             pw = sp / sw
             if pw < -0.9 * b_tait:
                 pw = -0.9 * b_tait
-            p[i] = pw
-            rho[i] = rho0 * math.exp(math.log1p(pw / b_tait) / gamma)
-            uw[i] = -su / sw
-            vw[i] = -sv / sw
-        else:
-            p[i] = 0.0
-            rho[i] = rho0
-            uw[i] = 0.0
-            vw[i] = 0.0
+            rw = rho0 * math.exp(math.log1p(pw / b_tait) / gamma)
+            uw = -su / sw
+            vw = -sv / sw
+        p[i] = pw
+        rho[i] = rw
+        pk[i, PX] = x[i]
+        pk[i, PY] = y[i]
+        pk[i, PU] = uw
+        pk[i, PV] = vw
+        pk[i, PRHO] = rw
+        pk[i, PP] = pw
+        pk[i, PM] = mass[i]
+        pk[i, PIR] = 1.0 / rw
     return p, rho
 
 
-@njit(parallel=True, cache=True)
-def fluid_rates(x, y, u, v, mass, kind, nbr, count, rho, p, uw, vw,
-                h, c0, rho0, delta, nu, alpha, gx, gy, ax, ay, dlogr, fill_lo):
+# The rate loop is a sum over neighbours: letting LLVM reassociate it (and contract a*b + c
+# into FMAs) lets it vectorise the loop with gathers; no other fast-math assumption is made.
+_RATES = dict(parallel=True, cache=True, fastmath={"reassoc", "contract"})
+
+
+@njit(**_RATES)
+def fluid_rates(pk, kind, nbr, count, h, c0, rho0, delta, nu, alpha, gx, gy, fill_lo, ax, ay, dlogr):
     """Right-hand sides for fluid particles (paper eqs. 3-4), gathered over neighbours.
 
     d l_i/dt  = sum_j V_j u_ij . grad_i W_ij                           (continuity, l = log rho/rho0)
@@ -217,10 +258,13 @@ def fluid_rates(x, y, u, v, mass, kind, nbr, count, rho, p, uw, vw,
     du_i/dt   = - sum_j m_j (p_i + p_j)/(rho_i rho_j) grad_i W_ij
               + sum_j 4 nu m_j (x_ij . grad_i W_ij) u_ij / ((rho_i + rho_j)(r^2 + 0.01 h^2))
                 (laminar viscosity, Lo & Shao 2002; Morris et al. 1997)
-              - sum_j m_j Pi_ij grad_i W_ij  (Monaghan artificial viscosity, only if alpha > 0)
+              - sum_j m_j Pi_ij grad_i W_ij  (Monaghan artificial viscosity, only if alpha > 0,
+                Pi_ij = -alpha c0 h u_ij.x_ij / ((r^2 + 0.01 h^2) (rho_i + rho_j)/2) if u_ij.x_ij < 0)
               + g
     Walls: the continuity term uses the wall's own (zero) velocity, the viscous term the
-    extrapolated no-slip velocity (uw, vw), the pressure term the extrapolated p_w, rho_w.
+    extrapolated no-slip velocity, the pressure term the extrapolated p_w, rho_w (all read
+    from the packed array ``pk``, see equation_of_state and wall_extrapolation).  The loop
+    body has no branch on the neighbour's kind (it is a 0/1 factor), so that it vectorises.
 
     Wall contact (``fill_lo`` > 0): for a fixed wall the continuity term of the wall
     neighbours is exactly d/dt of the wall part of the kernel sum, Gamma_w = sum_w V_w W_iw.
@@ -236,71 +280,72 @@ def fluid_rates(x, y, u, v, mass, kind, nbr, count, rho, p, uw, vw,
     (rho0 c0 v0 h0 = 240 kN/m, the VOF solver 241).  An in-house correction, not from the
     literature; compare Ferrand et al. 2013's kernel-completeness (gamma) treatment of walls.
     """
-    n = x.shape[0]
+    n = pk.shape[0]
     eta2 = 0.01 * h * h
     dhc = delta * h * c0
     hyd = rho0 / (c0 * c0)
-    w0 = 7.0 / (4.0 * math.pi * h * h)  # W(0)
+    hgx = hyd * gx
+    hgy = hyd * gy
+    inv_h = 1.0 / h
+    cw = 7.0 / (4.0 * math.pi * h * h)  # W(0)
+    cf = -5.0 * cw / (h * h)
+    four_nu = 4.0 * nu
+    two_ach = 2.0 * alpha * c0 * h
     for i in prange(n):
         if kind[i] != FLUID:
             ax[i] = 0.0
             ay[i] = 0.0
             dlogr[i] = 0.0
             continue
-        xi = x[i]
-        yi = y[i]
-        ui = u[i]
-        vi = v[i]
-        rhoi = rho[i]
-        pi_ = p[i]
+        xi = pk[i, PX]
+        yi = pk[i, PY]
+        ui = pk[i, PU]
+        vi = pk[i, PV]
+        rhoi = pk[i, PRHO]
+        pi_ = pk[i, PP]
+        iri = pk[i, PIR]
         acc_x = 0.0
         acc_y = 0.0
         div = 0.0
         div_w = 0.0
         diff = 0.0
-        gam = mass[i] / rhoi * w0
+        gam = 0.0
         for k in range(count[i]):
             j = nbr[i, k]
-            ddx = xi - x[j]
-            ddy = yi - y[j]
+            ddx = xi - pk[j, PX]
+            ddy = yi - pk[j, PY]
             r2 = ddx * ddx + ddy * ddy
-            w, f = wendland_wf(math.sqrt(r2), h)
-            rhoj = rho[j]
-            mj = mass[j]
-            vol = mj / rhoj
-            gam += vol * w
-            if kind[j] == FLUID:
-                dux = ui - u[j]
-                duy = vi - v[j]
-                div += vol * f * (dux * ddx + duy * ddy)
-                drho_h = hyd * (gx * (-ddx) + gy * (-ddy))
-                diff += vol * (-2.0 * f) * (rhoj - rhoi - drho_h)
-                vdux = dux
-                vduy = duy
-            else:
-                div_w += vol * f * (ui * ddx + vi * ddy)
-                vdux = ui - uw[j]
-                vduy = vi - vw[j]
-            pres = -mj * (pi_ + p[j]) / (rhoi * rhoj) * f
-            visc = 4.0 * nu * mj * f * r2 / ((rhoi + rhoj) * (r2 + eta2))
-            acc_x += pres * ddx + visc * vdux
-            acc_y += pres * ddy + visc * vduy
-            if alpha > 0.0:
-                uv = vdux * ddx + vduy * ddy
-                if uv < 0.0:
-                    mu = h * uv / (r2 + eta2)
-                    pi_ij = -alpha * c0 * mu / (0.5 * (rhoi + rhoj))
-                    acc_x -= mj * pi_ij * f * ddx
-                    acc_y -= mj * pi_ij * f * ddy
+            # Wendland C2 (W and F = W'/r), as wendland_wf
+            t = max(1.0 - 0.5 * math.sqrt(r2) * inv_h, 0.0)
+            t3 = t * t * t
+            w = cw * t3 * t * (5.0 - 4.0 * t)
+            f = cf * t3
+            rhoj = pk[j, PRHO]
+            mj = pk[j, PM]
+            vf = mj * pk[j, PIR] * f  # V_j F
+            isf = 1.0 if kind[j] == FLUID else 0.0
+            dux = ui - pk[j, PU]
+            duy = vi - pk[j, PV]
+            uv = dux * ddx + duy * ddy
+            d = 1.0 / ((rhoi + rhoj) * (r2 + eta2))
+            cp = -(pi_ + pk[j, PP]) * iri * pk[j, PIR] * f + two_ach * min(uv, 0.0) * d * f
+            cv = four_nu * f * r2 * d
+            acc_x += mj * (cp * ddx + cv * dux)
+            acc_y += mj * (cp * ddy + cv * duy)
+            gam += mj * pk[j, PIR] * w
+            div += isf * vf * uv
+            diff += isf * vf * (rhoj - rhoi + hgx * ddx + hgy * ddy)
+            div_w += (1.0 - isf) * vf * (ui * ddx + vi * ddy)
         # Wall contact: while the kernel of i is not yet full (a free surface meeting a wall),
         # the wall particles entering it fill void rather than compress liquid.
         if fill_lo > 0.0:
+            gam += pk[i, PM] * iri * cw
             chi = (gam - fill_lo) / (1.0 - fill_lo)
             chi = min(1.0, max(0.0, chi))
             div_w *= chi
         ax[i] = acc_x + gx
         ay[i] = acc_y + gy
-        dlogr[i] = div + div_w + dhc * diff / rhoi
+        dlogr[i] = div + div_w - 2.0 * dhc * diff * iri
     return ax, ay, dlogr
 
 
@@ -379,13 +424,14 @@ def probe_pressure(px, py, x, y, kind, mass, logr, start, xmin, ymin, cell_size,
     """
     support = 2.0 * h
     s2 = support * support
+    reach = int(math.ceil(support / cell_size - 1e-9))
     for k in prange(px.shape[0]):
         ix = int((px[k] - xmin) / cell_size)
         iy = int((py[k] - ymin) / cell_size)
         sw = 0.0
         sp = 0.0
-        for jy in range(max(iy - 1, 0), min(iy + 2, ncy)):
-            for jx in range(max(ix - 1, 0), min(ix + 2, ncx)):
+        for jy in range(max(iy - reach, 0), min(iy + reach + 1, ncy)):
+            for jx in range(max(ix - reach, 0), min(ix + reach + 1, ncx)):
                 c = jy * ncx + jx
                 for j in range(start[c], start[c + 1]):
                     if kind[j] != FLUID:

@@ -149,7 +149,7 @@ class SPHSolver:
         self.escape_box = (xmin, ymin, xmax, ymax)
         self.grid_origin = (min(xmin, self.state[X].min()) - pad, min(ymin, self.state[Y].min()) - pad)
         top = (max(xmax, self.state[X].max()) + pad, max(ymax, self.state[Y].max()) + pad)
-        self.cell_size = self.support
+        self.cell_size = 0.5 * self.support  # cells of h: a 5 x 5 search, see K.build_neighbours
         self.ncx = int(math.ceil((top[0] - self.grid_origin[0]) / self.cell_size)) + 1
         self.ncy = int(math.ceil((top[1] - self.grid_origin[1]) / self.cell_size)) + 1
 
@@ -158,11 +158,10 @@ class SPHSolver:
         self.count = np.zeros(n, dtype=np.int64)
         self.rho = np.full(n, self.rho0)
         self.p = np.zeros(n)
-        self.uw = np.zeros(n)
-        self.vw = np.zeros(n)
         self.ax = np.zeros(n)
         self.ay = np.zeros(n)
         self.dl = np.zeros(n)
+        self.packed = np.zeros((n, 8))  # what the rate kernel reads, one row per particle
         self.saved = np.zeros((5, n))  # x0, y0, u0, v0, l0 at the start of a step
         self.start = None
         self.time = 0.0
@@ -304,9 +303,9 @@ class SPHSolver:
 
     def _rates(self) -> None:
         st = self.state
-        K.equation_of_state(st[LOGR], self.kind, self.rho0, self.b_tait, self.gamma, self.rho, self.p)
-        K.wall_extrapolation(st[X], st[Y], st[U], st[V], self.kind, self.nbr, self.count, self.rho, self.p,
-                             self.uw, self.vw, self.h, self.gx, self.gy, self.rho0, self.b_tait, self.gamma)
-        K.fluid_rates(st[X], st[Y], st[U], st[V], st[MASS], self.kind, self.nbr, self.count, self.rho, self.p,
-                      self.uw, self.vw, self.h, self.c0, self.rho0, self.delta, self.nu, self.alpha,
-                      self.gx, self.gy, self.ax, self.ay, self.dl, self.fill_lo)
+        K.equation_of_state(st[X], st[Y], st[U], st[V], st[MASS], st[LOGR], self.kind, self.rho0, self.b_tait,
+                            self.gamma, self.rho, self.p, self.packed)
+        K.wall_extrapolation(st[X], st[Y], st[U], st[V], st[MASS], self.kind, self.nbr, self.count, self.rho,
+                             self.p, self.h, self.gx, self.gy, self.rho0, self.b_tait, self.gamma, self.packed)
+        K.fluid_rates(self.packed, self.kind, self.nbr, self.count, self.h, self.c0, self.rho0, self.delta,
+                      self.nu, self.alpha, self.gx, self.gy, self.fill_lo, self.ax, self.ay, self.dl)
