@@ -5,6 +5,8 @@
 name: wall_impact
 # Which solver runs the scene. Allowed: one of sph, vof.
 solver: sph
+# A named preset of resolution, sound speed and sampling (see FIDELITY and the README); keys given explicitly (in the file or by --set) override it; custom: no preset. Allowed: one of custom, paper, standard, fast, smoke.
+fidelity: custom
 
 scene:
   # wall_impact: the paper's block against an inclined wall; custom: boxes, walls and probes given below. Allowed: one of wall_impact, custom.
@@ -55,7 +57,7 @@ sph:
   delta: 0.1
   # Monaghan artificial viscosity coefficient (0: laminar only; with 0 the thin run-up jet goes unstable at c0 = 1400 m/s). Allowed: a number in [0, 1].
   alpha: 0.02
-  # Acoustic Courant number: dt = cfl * h / (c0 + max|u|). Allowed: a number in (0, 1].
+  # Acoustic Courant number: dt = cfl * h / (c0 + max|u|). The upper bound is the measured stability limit (a tank at rest: stable over 1.5 s at 0.8, its density error doubling at 0.9). Allowed: a number in (0, 0.8].
   cfl: 0.25
   # Wall contact: while a particle's kernel sum is below 1, wall particles entering its support fill void instead of compressing it (fully so below this value, a linear ramp up to 1); 0 switches the correction off. Allowed: a number in [0, 0.99].
   contact_fill: 0.9
@@ -65,7 +67,7 @@ sph:
 vof:
   # Cell size (paper's Flow3D runs: 0.01 m). [m] Allowed: a number in [0.0001, 1].
   dx: 0.01
-  # Courant number of the time step. Allowed: a number in (0, 1].
+  # Courant number of the time step: dt = cfl * dx / (c0 + max|u|). The upper bound is the measured stability limit with the default damping (a tank at rest and a water hammer: stable over 2 s at 0.6; growing at 0.62, blown up within 60 steps at 0.68). Allowed: a number in (0, 0.6].
   cfl: 0.5
   # Acoustic damping: a bulk viscosity damping * c0 * dx on the velocity divergence of full cells (0: none; above 0.25 the explicit step is unstable at cfl = 0.5). Allowed: a number in [0, 0.25].
   damping: 0.1
@@ -83,6 +85,10 @@ run:
   max_density_error: 0.2
   # Hard cap on the number of time steps. Allowed: an integer in [1, 1e+10].
   max_steps: 50000000
+  # End-time rule: stop before run.t_end once the quasi-static wall force (running median over probes.qs_window) has stayed below this fraction of its maximum for run.stop_hold seconds (0: always run to run.t_end). Allowed: a number in [0, 1].
+  stop_fraction: 0.0
+  # End-time rule: how long the quasi-static force must stay below run.stop_fraction of its maximum (at least probes.qs_window). [s] Allowed: a number in [0, 100].
+  stop_hold: 0.05
 
 probes:
   # Spacing of wall pressure points along the wall (default: sph.d0; at most sph.d0 for the SPH solver). [m] Allowed: a number in [0.0001, 1] or null (derived from the scene).

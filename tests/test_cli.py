@@ -26,6 +26,9 @@ def test_help_has_an_example():
     (["--set", "sph.d0=zero"], "sph.d0"),
     (["--set", "nope.key=1"], "nope"),
     (["--v0", "-1"], "scene.v0"),
+    (["--set", "sph.cfl=0.9"], "sph.cfl"),  # above the measured stability limit (0.8)
+    (["--set", "vof.cfl=0.7", "--solver", "vof"], "vof.cfl"),  # above 0.6
+    (["--fidelity", "fast", "--set", "run.stop_fraction=0.3", "--set", "run.stop_hold=0.01"], "run.stop_hold"),
 ])
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, args, key):
     out = tmp_path / "out"
@@ -78,7 +81,7 @@ def test_run_json_and_hdf5_layout(tmp_path):
 
 def test_numerical_failure_is_reported_and_nothing_written(tmp_path):
     out = tmp_path / "out"
-    r = CliRunner().invoke(main, ["run", "--out", str(out), *TINY, "--set", "sph.cfl=1.0", "--set", "fluid.c0=5",
+    r = CliRunner().invoke(main, ["run", "--out", str(out), *TINY, "--set", "sph.cfl=0.8", "--set", "fluid.c0=5",
                                   "--set", "scene.v0=6", "--set", "run.max_density_error=0.05"])
     assert r.exit_code == 3
     assert "numerical failure at t =" in r.output and "(step" in r.output

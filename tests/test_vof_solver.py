@@ -346,7 +346,7 @@ def test_blow_up_raises_a_simulation_error():
     with a SimulationError naming the time and step, not with NaN output."""
     from wallimpact.errors import SimulationError
 
-    cfg = C.resolve(hammer(solver="vof", t_end=0.09), {"vof.dx": 0.01, "vof.cfl": 1.0})
+    cfg = C.resolve(hammer(solver="vof", t_end=0.09), {"vof.dx": 0.01, "vof.cfl": 0.6})
     scene = build(cfg)
     solver = VOFSolver(scene, cfg, build_probes(scene, 0.01))
     with pytest.raises(SimulationError):

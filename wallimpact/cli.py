@@ -9,8 +9,9 @@ import sys
 import click
 
 from . import __version__
-from .config import ConfigError, load_yaml, parse_set, resolve
+from .config import FIDELITY, ConfigError, load_yaml, parse_set, resolve
 from .errors import SimulationError
+from .report import DEFINITIONS
 
 EXIT_BAD_INPUT = 2
 EXIT_NUMERICAL = 3
@@ -23,9 +24,17 @@ def _fail(message: str, code: int, as_json: bool = False, **extra):
     sys.exit(code)
 
 
-def build_config(config_file, solver, angle, v0, sets):
-    """Config file, then --set values, then the shortcut options (highest priority)."""
+FIDELITY_OPTION = click.option(
+    "--fidelity", type=click.Choice(list(FIDELITY)), default=None,
+    help="Preset of resolution, c0 and sampling (see the README); explicit keys override it.")
+
+
+def build_config(config_file, solver, angle, v0, sets, fidelity=None):
+    """Config file, then --set values, then the shortcut options (highest priority); a
+    --fidelity preset sits below every key given explicitly (see config.resolve)."""
     overrides = dict(parse_set(s) for s in sets)
+    if fidelity is not None:
+        overrides["fidelity"] = fidelity
     if solver is not None:
         overrides["solver"] = solver
     if angle is not None:
@@ -62,13 +71,14 @@ def main(verbose, quiet):
               help="Directory of the HDF5 output.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of the text summary.")
 @click.option("--threads", type=int, default=None, help="Numba threads (default: all cores).")
-def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads):
+@FIDELITY_OPTION
+def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads, fidelity):
     """Run one case and write its wall-pressure history to HDF5.
 
     Example:  wallimpact run --angle -30 --v0 4 --set sph.d0=0.02
     """
     try:
-        config = build_config(config_file, solver, angle, v0, sets)
+        config = build_config(config_file, solver, angle, v0, sets, fidelity)
     except ConfigError as exc:
         _fail(str(exc), EXIT_BAD_INPUT, as_json)
     if threads is not None:
@@ -80,13 +90,17 @@ def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads):
     from .runner import run_case
     log = logging.getLogger("wallimpact.run")
     from .scene import build as build_scene
-    for line in build_scene(config).describe():
+    decisions = build_scene(config).describe()
+    for line in decisions:
         log.info("scene: %s", line)
     if not as_json:
         sc = config.scene
         what = f"angle {sc.angle_deg:+g} deg, v0 {sc.v0:g} m/s" if sc.kind == "wall_impact" else "custom scene"
-        click.echo(f"wallimpact {__version__}: {config.solver} on {config.name} ({what}), "
+        fid = f", fidelity {config.as_dict()['fidelity']}" if config.as_dict()["fidelity"] != "custom" else ""
+        click.echo(f"wallimpact {__version__}: {config.solver} on {config.name} ({what}{fid}), "
                    f"t_end {config.run.t_end:g} s", err=True)
+        for line in decisions:  # what the scene builder sized, and why
+            click.echo(f"  scene: {line}", err=True)
     try:
         summary = run_case(config, out_dir=out_dir)
     except SimulationError as exc:
@@ -109,9 +123,10 @@ def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads):
 @click.option("--scheduler", default=None, help="Dask scheduler address (with --executor dask).")
 @click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE", help="Override a key in every case.")
 @click.option("--definition", default="quasi_static", show_default=True,
-              type=click.Choice(["quasi_static", "instantaneous"]), help="Peak compared with the paper.")
+              type=click.Choice(list(DEFINITIONS)), help="Peak (sensor model) compared with the paper.")
 @click.option("--no-report", is_flag=True, help="Run the cases only; no Table 1 report.")
-def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definition, no_report):
+@FIDELITY_OPTION
+def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definition, no_report, fidelity):
     """Run every case of a config's sweep: section (resumable), then the report.
 
     Example:  wallimpact sweep configs/table1.yaml --jobs 2
@@ -123,6 +138,8 @@ def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definiti
     try:
         tree = load_yaml(config_file)
         overrides = dict(parse_set(s) for s in sets)
+        if fidelity is not None:
+            overrides["fidelity"] = fidelity
         status = run_sweep(tree, out=out_dir, jobs=jobs, force=force, executor=executor, scheduler=scheduler,
                            overrides=overrides, echo=lambda m: click.echo(m, err=True))
     except ConfigError as exc:
@@ -137,17 +154,61 @@ def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definiti
 
 
 @main.command()
+@click.argument("config_file", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", default="results", show_default=True, type=click.Path(file_okay=False),
+              help="Results root: cases go to OUT/<name>/cases/<id>.h5.")
+@click.option("--jobs", type=int, default=None, help="Cases run at once (default: the number of cores).")
+@click.option("--force", is_flag=True, help="Rerun every case, complete or not.")
+@click.option("--executor", type=click.Choice(["local", "dask"]), default="local", show_default=True)
+@click.option("--scheduler", default=None, help="Dask scheduler address (with --executor dask).")
+@click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE", help="Override a key of the base.")
+@click.option("--no-report", is_flag=True, help="Run the cases only; no study report.")
+@FIDELITY_OPTION
+def study(config_file, out_dir, jobs, force, executor, scheduler, sets, no_report, fidelity):
+    """Measure the speed-accuracy trade: one numerical choice varied at a time (resumable),
+    then the study report (tables, GCI, Pareto and convergence plots).
+
+    Example:  wallimpact study configs/tradeoff.yaml --jobs 2
+    """
+    from .study import run_study, study_report
+    if jobs is not None and jobs < 1:
+        _fail(f"--jobs: {jobs} is not allowed; expected an integer >= 1", EXIT_BAD_INPUT)
+    try:
+        tree = load_yaml(config_file)
+        overrides = dict(parse_set(s) for s in sets)
+        if fidelity is not None:
+            overrides["fidelity"] = fidelity
+        status = run_study(tree, out=out_dir, jobs=jobs, force=force, executor=executor, scheduler=scheduler,
+                           overrides=overrides, echo=lambda m: click.echo(m, err=True))
+    except ConfigError as exc:
+        _fail(str(exc), EXIT_BAD_INPUT)
+    except KeyboardInterrupt:
+        _fail("interrupted; complete cases are kept, run the same command again to resume", 130)
+    if status["n_complete"] and not no_report:
+        study_report(status["root"], echo=click.echo)
+    click.echo(f"study {status['name']}: {status['n_complete']} of {status['n_cases']} cases complete, "
+               f"{status['n_failed']} failed; results in {status['root']}")
+    sys.exit(0 if status["n_failed"] == 0 else 1)
+
+
+@main.command()
 @click.argument("root", type=click.Path(file_okay=False, exists=True))
 @click.option("--definition", default="quasi_static", show_default=True,
-              type=click.Choice(["quasi_static", "instantaneous"]), help="Peak compared with the paper.")
+              type=click.Choice(list(DEFINITIONS)), help="Peak (sensor model) compared with the paper.")
 def report(root, definition):
-    """Regenerate a sweep's tables, Figure 7 and summary from its HDF5 files.
+    """Regenerate a sweep's (or a study's) tables and figures from its HDF5 files.
 
     Example:  wallimpact report results/table1
     """
+    from pathlib import Path
+
     from .report import make_report
+    from .study import PLAN_FILE, study_report
     try:
-        make_report(root, definition=definition, echo=click.echo)
+        if (Path(root) / PLAN_FILE).exists():
+            study_report(root, echo=click.echo)
+        else:
+            make_report(root, definition=definition, echo=click.echo)
     except FileNotFoundError as exc:
         _fail(str(exc), EXIT_BAD_INPUT)
 

@@ -69,12 +69,36 @@ STRUCTURED_DOC = {
 SOLVERS = ("sph", "vof")
 GUARD_KEYS = ("max_density_error", "max_steps")
 
+# Fidelity presets: resolution, sound speed and sampling named together.  Each is a set of
+# dotted keys applied on top of the defaults and below everything the user gives explicitly.
+# Their measured cost and error on the study scenes are in the README (section "Fidelity
+# presets") and results/tradeoff/.  The quasi-static window grows with the acoustic phase
+# h0/c0 (4 ms at 120 m/s): it must be more than twice that long.
+FIDELITY: dict[str, dict[str, Any]] = {
+    # The paper's resolution and sound speed (section 2 and 3): days of CPU for Table 1.
+    "paper": {"sph.d0": 0.005, "vof.dx": 0.01, "fluid.c0": 1400.0, "probes.spacing": 0.005,
+              "probes.qs_window": 0.005, "run.sample_dt": 1e-4},
+    # Half the paper's SPH resolution, the paper's VOF grid, c0 = 40 x the largest v0 (6 m/s).
+    "standard": {"sph.d0": 0.01, "vof.dx": 0.01, "fluid.c0": 240.0, "probes.spacing": 0.005,
+                 "probes.qs_window": 0.01, "run.sample_dt": 1e-4, "run.max_density_error": 0.5},
+    # What make table1 runs: c0 = 20 x the largest v0, a quarter of the paper's SPH resolution.
+    "fast": {"sph.d0": 0.02, "vof.dx": 0.02, "fluid.c0": 120.0, "probes.spacing": 0.01,
+             "probes.qs_window": 0.02, "run.sample_dt": 2e-4, "run.max_density_error": 0.5},
+    # Checks that a set-up runs end to end in seconds; its numbers are not results.
+    "smoke": {"sph.d0": 0.04, "vof.dx": 0.04, "fluid.c0": 60.0, "probes.spacing": 0.02,
+              "probes.qs_window": 0.04, "run.sample_dt": 5e-4, "run.max_density_error": 0.5},
+}
+FIDELITY_NAMES = tuple(FIDELITY)
+
 # The schema. Defaults reproduce the paper (Viccione, Bovolin & Pugliese Carratelli), sections 2-4.
 SCHEMA: dict[str, tuple[Field, ...]] = {
     "": (
         Field("name", "str", "wall_impact", "Name of the run; used in output file names.",
               pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"),
         Field("solver", "str", "sph", "Which solver runs the scene.", choices=SOLVERS),
+        Field("fidelity", "str", "custom", "A named preset of resolution, sound speed and sampling "
+              "(see FIDELITY and the README); keys given explicitly (in the file or by --set) "
+              "override it; custom: no preset.", choices=("custom",) + tuple(FIDELITY_NAMES)),
     ),
     "scene": (
         Field("kind", "str", "wall_impact", "wall_impact: the paper's block against an inclined wall; "
@@ -114,8 +138,9 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         Field("delta", "float", 0.1, "delta-SPH density-diffusion coefficient (paper's xi).", "", 0.0, 1.0),
         Field("alpha", "float", 0.02, "Monaghan artificial viscosity coefficient (0: laminar only; "
               "with 0 the thin run-up jet goes unstable at c0 = 1400 m/s).", "", 0.0, 1.0),
-        Field("cfl", "float", 0.25, "Acoustic Courant number: dt = cfl * h / (c0 + max|u|).", "",
-              0.0, 1.0, lo_open=True),
+        Field("cfl", "float", 0.25, "Acoustic Courant number: dt = cfl * h / (c0 + max|u|). The upper "
+              "bound is the measured stability limit (a tank at rest: stable over 1.5 s at 0.8, its density "
+              "error doubling at 0.9).", "", 0.0, 0.8, lo_open=True),
         Field("contact_fill", "float", 0.9, "Wall contact: while a particle's kernel sum is below 1, wall "
               "particles entering its support fill void instead of compressing it (fully so below this "
               "value, a linear ramp up to 1); 0 switches the correction off.", "", 0.0, 0.99),
@@ -124,7 +149,10 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
     ),
     "vof": (
         Field("dx", "float", 0.01, "Cell size (paper's Flow3D runs: 0.01 m).", "m", 1e-4, 1.0),
-        Field("cfl", "float", 0.5, "Courant number of the time step.", "", 0.0, 1.0, lo_open=True),
+        Field("cfl", "float", 0.5, "Courant number of the time step: dt = cfl * dx / (c0 + max|u|). The "
+              "upper bound is the measured stability limit with the default damping (a tank at rest and a "
+              "water hammer: stable over 2 s at 0.6; growing at 0.62, blown up within 60 steps at 0.68).",
+              "", 0.0, 0.6, lo_open=True),
         Field("damping", "float", 0.1, "Acoustic damping: a bulk viscosity damping * c0 * dx on the "
               "velocity divergence of full cells (0: none; above 0.25 the explicit step is unstable "
               "at cfl = 0.5).", "", 0.0, 0.25),
@@ -141,6 +169,12 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         Field("max_density_error", "float", 0.2, "Blow-up guard: max |rho/rho0 - 1| before the run is stopped.",
               "", 0.0, 1.0, lo_open=True),
         Field("max_steps", "int", 50_000_000, "Hard cap on the number of time steps.", "", 1, 10**10),
+        Field("stop_fraction", "float", 0.0, "End-time rule: stop before run.t_end once the "
+              "quasi-static wall force (running median over probes.qs_window) has stayed below this "
+              "fraction of its maximum for run.stop_hold seconds (0: always run to run.t_end).", "",
+              0.0, 1.0),
+        Field("stop_hold", "float", 0.05, "End-time rule: how long the quasi-static force must stay "
+              "below run.stop_fraction of its maximum (at least probes.qs_window).", "s", 0.0, 100.0),
     ),
     "probes": (
         Field("spacing", "float", None, "Spacing of wall pressure points along the wall "
@@ -214,6 +248,7 @@ class Config:
         filled in first (a null probes.spacing is sph.d0), so equal results have equal hashes.
         """
         tree = self.as_dict()
+        tree.pop("fidelity", None)  # a preset's name: its values are in the tree
         for guard in GUARD_KEYS:  # they only stop a run: a complete result does not depend on them
             tree["run"].pop(guard, None)
         if tree["probes"]["spacing"] is None:
@@ -419,6 +454,11 @@ def resolve(tree: dict | None = None, overrides: dict[str, Any] | None = None) -
         _set_dotted(tree, key, value)
     merged = defaults()
     fields_by_section = {s: {f.key: f for f in fs} for s, fs in SCHEMA.items()}
+    fidelity = tree.get("fidelity", "custom")
+    if fidelity != "custom":
+        fidelity = _check_value("fidelity", fidelity, fields_by_section[""]["fidelity"])
+        for key, value in FIDELITY[fidelity].items():
+            _set_dotted(merged, key, value)
     for key, value in tree.items():
         if key in fields_by_section[""]:
             merged[key] = _check_value(key, value, fields_by_section[""][key])
@@ -458,6 +498,9 @@ def _check_cross(m: dict):
                 _fail(f"scene.{key}", scene[key], "an empty list unless scene.kind is custom")
     if m["run"]["sample_dt"] > m["run"]["t_end"]:
         _fail("run.sample_dt", m["run"]["sample_dt"], f"at most run.t_end = {m['run']['t_end']:g} s")
+    if 0 < m["run"]["stop_fraction"] and m["run"]["stop_hold"] < m["probes"]["qs_window"]:
+        _fail("run.stop_hold", m["run"]["stop_hold"],
+              f"at least probes.qs_window = {m['probes']['qs_window']:g} s when run.stop_fraction > 0")
     spacing = m["probes"]["spacing"]
     if spacing is not None and spacing > m["sph"]["d0"] * 1.0000001 and m["solver"] == "sph":
         _fail("probes.spacing", m["probes"]["spacing"], f"at most sph.d0 = {m['sph']['d0']:g} m")

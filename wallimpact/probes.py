@@ -82,6 +82,45 @@ def quasi_static_peak(mean_pressure: np.ndarray, sample_dt: float, window: float
     return float(smooth[k, j]), int(k), int(j)
 
 
+class StopRule:
+    """The end-time rule: has the load passed?
+
+    The quasi-static wall force is the centred running median, ``window`` seconds long, of
+    the interval-mean force (the same smoothing as the quasi-static peak, so the acoustic
+    spike does not count).  The rule fires once it has stayed below ``fraction`` of its
+    running maximum for ``hold`` seconds.  Being centred, the median at time t needs the
+    force up to t + window/2: the run stops at the earliest hold + window/2 after the last
+    time the load was high, so the quasi-static peak and its window are complete.
+    """
+
+    def __init__(self, fraction: float, hold: float, window: float, sample_dt: float):
+        self.fraction, self.hold, self.sample_dt = fraction, hold, sample_dt
+        self.n = max(1, int(round(window / sample_dt)))
+        self.values: list[float] = []
+        self.smax = 0.0
+        self.last_high = 0.0
+        self.fired_at: float | None = None
+
+    def update(self, interval_mean_force: float) -> bool:
+        """Add the next complete interval's mean force; True once the rule has fired."""
+        if self.fraction <= 0.0:
+            return False
+        self.values.append(interval_mean_force)
+        m = len(self.values) - 1 - self.n // 2  # the interval the centred window is on
+        if m < 0:
+            return False
+        lo = max(0, m - self.n // 2)
+        s = float(np.median(self.values[lo:m + self.n // 2 + 1]))
+        t = (m + 0.5) * self.sample_dt
+        self.smax = max(self.smax, s)
+        if s >= self.fraction * self.smax:
+            self.last_high = t
+        elif self.smax > 0.0 and t - self.last_high >= self.hold:
+            self.fired_at = t
+            return True
+        return False
+
+
 class WallRecorder:
     """Accumulates the wall pressure of every step into peaks, force, impulse and intervals."""
 
@@ -127,6 +166,10 @@ class WallRecorder:
         self.f_sum[k] += w * force
         self.w_sum[k] += w
         self.n_records += 1
+
+    def force_mean(self, k: int) -> float:
+        """The time-averaged wall force over sample interval k (0 before any step in it)."""
+        return self.f_sum[k] / self.w_sum[k] if self.w_sum[k] > 0 else 0.0
 
     def result(self, qs_window: float) -> dict:
         """Summary values and the decimated series (intervals never reached are dropped)."""

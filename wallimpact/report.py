@@ -25,11 +25,24 @@ import numpy as np
 import pandas as pd
 import yaml
 
-# Named peak definitions a report can compare with the paper (part 4 measures which fits).
+# Named peak definitions ("sensor models") a report can compare with the paper.  Each is
+# computed from a case's stored series alone (see sensor_values); part 4 measured which one
+# reproduces the paper's Table 1 best (README, "The sensor question").
+FOOTPRINT_M = 0.05  # the footprint of the "footprint" sensor: 0.1 h0, a large pressure cell
+ACOUSTIC_PERIODS = 10.0  # the "quasi_static_scaled" window, in units of h0/c0
 DEFINITIONS = {
-    "quasi_static": ("quasi_static_peak_pa", "max of the 5 ms (probes.qs_window) running median of each point's "
-                     "pressure: the load after the acoustic phase"),
+    "quasi_static": ("quasi_static_peak_pa", "max of the probes.qs_window running median of each point's "
+                     "interval-mean pressure: the load after the acoustic phase"),
+    "quasi_static_scaled": ("qs_scaled_pa", f"as quasi_static, with the window at least {ACOUSTIC_PERIODS:g} h0/c0 "
+                            "long, so that the ringing of the acoustic phase (which lasts longer at a reduced "
+                            "c0) is filtered whatever the sound speed"),
     "instantaneous": ("peak_pressure_pa", "max over wall points and every time step of the point pressure"),
+    "sampled": ("sampled_peak_pa", "max of the point pressures seen only at the output instants "
+                "(every run.sample_dt), as a field dump read afterwards"),
+    "window_mean": ("window_mean_peak_pa", "max of the probes.qs_window running mean of each point's "
+                    "interval-mean pressure (a slow sensor)"),
+    "footprint": ("footprint_peak_pa", f"max over time of the interval-mean pressure averaged over a "
+                  f"{FOOTPRINT_M:g} m footprint of wall (a pressure cell of that size)"),
 }
 DEFAULT_DEFINITION = "quasi_static"
 PAPER_SOLVER = {"sph": "SPH", "vof": "Flow3D"}  # the paper's method each of ours is the counterpart of
@@ -37,6 +50,34 @@ PAPER_SOLVER = {"sph": "SPH", "vof": "Flow3D"}  # the paper's method each of our
 LONG_COLUMNS = ["case", "solver", "angle_deg", "v0", "peak_pressure_pa", "peak_time_s", "peak_position_m",
                 "quasi_static_peak_pa", "peak_force_n_per_m", "impulse_n_s_per_m", "n_steps", "n_particles",
                 "n_cells", "wall_time_s", "cpu_time_s", "config_hash"]
+SENSOR_COLUMNS = [v[0] for k, v in DEFINITIONS.items() if k not in ("quasi_static", "instantaneous")]
+
+
+def sensor_values(f: h5py.File) -> dict:
+    """The peak of every sensor model of DEFINITIONS from an open case file's wall series."""
+    from .probes import quasi_static_peak
+    cfg = yaml.safe_load(f.attrs["config_yaml"])
+    w = f["wall"]
+    t = w["time"][:]
+    p_mean, p_inst = w["pressure_mean"][:], w["pressure_instant"][:]
+    s = w["s"][:]
+    dt = float(t[1] - t[0]) if len(t) > 1 else float(cfg["run"]["sample_dt"])
+    window = float(cfg["probes"]["qs_window"])
+    h0 = float(cfg["scene"]["h0"]) if cfg["scene"]["kind"] == "wall_impact" else 0.0
+    scaled = max(window, ACOUSTIC_PERIODS * h0 / float(cfg["fluid"]["c0"]))
+    out = {"qs_scaled_pa": quasi_static_peak(p_mean, dt, scaled)[0], "qs_scaled_window_s": scaled,
+           "sampled_peak_pa": float(np.nanmax(p_inst, initial=0.0))}
+    n = max(1, int(round(window / dt)))
+    if len(t) >= 1:
+        kern = np.ones(n) / n
+        run_mean = np.apply_along_axis(lambda c: np.convolve(c, kern, mode="same"), 0, p_mean) if n > 1 else p_mean
+        out["window_mean_peak_pa"] = float(run_mean.max(initial=0.0))
+        ds = float(np.median(np.diff(s))) if len(s) > 1 else FOOTPRINT_M
+        m = max(1, int(round(FOOTPRINT_M / ds)))
+        kern = np.ones(m) / m
+        foot = np.apply_along_axis(lambda r: np.convolve(r, kern, mode="valid") if len(r) >= m else r, 1, p_mean)
+        out["footprint_peak_pa"] = float(foot.max(initial=0.0))
+    return out
 
 
 def paper_table() -> pd.DataFrame:
@@ -59,8 +100,33 @@ def load_cases(root: str | Path) -> pd.DataFrame:
         row = {"case": path.stem}
         for key in LONG_COLUMNS[1:]:
             row[key] = attrs.get(key, np.nan)
+        try:
+            with h5py.File(path, "r") as f:
+                row.update(sensor_values(f))
+        except (OSError, KeyError):
+            pass
         rows.append(row)
-    return pd.DataFrame(rows, columns=LONG_COLUMNS)
+    return pd.DataFrame(rows, columns=LONG_COLUMNS + SENSOR_COLUMNS + ["qs_scaled_window_s"])
+
+
+def sensor_comparison(cases: pd.DataFrame) -> pd.DataFrame:
+    """Every sensor model against the paper's Table 1: per definition, solver and v0, the median
+    and max |ours/paper - 1| (against the paper's same-method column) and the angle trend."""
+    rows = []
+    for name in DEFINITIONS:
+        vs = compare_with_paper(cases, name)
+        for (solver, v0), g in vs.groupby(["solver", "v0"]):
+            err = np.abs(g.ratio_to_paper_same_method - 1.0)
+            slope, _ = linear_fit(g.angle_deg.to_numpy(float), g.ours_pa.to_numpy(float))
+            ok = np.isfinite(err)
+            if not ok.any():  # this definition could not be computed for these cases
+                continue
+            rows.append({"definition": name, "solver": solver, "v0": v0, "n_cases": int(ok.sum()),
+                         "median_abs_rel_diff_vs_paper": float(np.median(err[ok])),
+                         "max_abs_rel_diff_vs_paper": float(np.max(err[ok])),
+                         "median_ratio_to_paper": float(np.median(g.ratio_to_paper_same_method[ok])),
+                         "slope_pa_per_deg": slope, "rises_toward_minus45": bool(slope < 0)})
+    return pd.DataFrame(rows)
 
 
 def _atomic_csv(df: pd.DataFrame, path: Path, **kw):
@@ -193,8 +259,14 @@ def make_report(root: str | Path, definition: str = DEFAULT_DEFINITION, echo=pri
     vs = compare_with_paper(cases, definition)
     _atomic_csv(vs, root / "table1_vs_paper.csv", index=False)
     figure7(vs, root)
+    sensors = sensor_comparison(cases)
+    _atomic_csv(sensors, root / "sensor_definitions.csv", index=False)
+    overall = sensors.groupby("definition").median_abs_rel_diff_vs_paper.median().sort_values() \
+        if len(sensors) else pd.Series(dtype=float)
     summary = {"definition": definition, "definition_text": DEFINITIONS[definition][1],
-               "n_cases": int(len(cases)), "agreement": agreement(vs)}
+               "n_cases": int(len(cases)), "agreement": agreement(vs),
+               "sensor_definitions_median_abs_rel_diff_vs_paper": {k: float(v) for k, v in overall.items()},
+               "best_sensor_definition": str(overall.index[0]) if len(overall) else None}
     _atomic_json(summary, root / "summary.json")
     echo(format_summary(summary))
     return summary

@@ -17,7 +17,7 @@ from . import scene as scene_mod
 from .config import Config
 from .errors import SimulationError
 from .output import CaseWriter
-from .probes import WallRecorder, build_probes
+from .probes import StopRule, WallRecorder, build_probes
 from .progress import Progress
 
 
@@ -64,6 +64,9 @@ def run_case(config: Config, out_dir: str | Path | None = "results/runs", progre
     diag = {k: [] for k in ("time", "dt", "mass", "kinetic_energy", "max_density_error", "escaped_mass_fraction",
                             "n_in_walls")}
     bar = Progress(run.t_end, enabled=progress)
+    stop = StopRule(run.stop_fraction, run.stop_hold, config.probes.qs_window, run.sample_dt)
+    stopped_early = False
+    next_interval = 1  # the sample interval whose start closes the previous one
     next_diag, next_snap = 0.0, 0.0
     dt = float("nan")
     try:
@@ -74,6 +77,12 @@ def run_case(config: Config, out_dir: str | Path | None = "results/runs", progre
             if not done and not (math.isfinite(dt) and dt > 1e-14):
                 raise SimulationError(t, solver.n_steps, f"time step collapsed to {dt:.3g} s",
                                       "the flow has become singular; reduce the CFL number")
+            while not done and t >= next_interval * run.sample_dt - 1e-12:
+                # sample interval next_interval - 1 is complete: feed the end-time rule
+                if stop.update(recorder.force_mean(next_interval - 1)):
+                    done = stopped_early = True
+                    dt = 0.0
+                next_interval += 1
             recorder.record(t, solver.wall_pressure(), dt)
             if t >= next_diag - 1e-12 or done:
                 d = solver.diagnostics()
@@ -110,6 +119,7 @@ def run_case(config: Config, out_dir: str | Path | None = "results/runs", progre
         solver.element_name: solver.n_elements,
         "n_steps": solver.n_steps,
         "t_end_s": solver.time,
+        "stopped_by": "end-time rule" if stopped_early else "run.t_end",
         "wall_time_s": wall_time,
         "cpu_time_s": cpu_time,
         "mass_relative_change": (diag["mass"][-1] - diag["mass"][0]) / diag["mass"][0],

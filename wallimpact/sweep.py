@@ -200,6 +200,14 @@ def run_sweep(tree: dict, out: str | Path = "results", jobs: int | None = None, 
               progress: bool | None = None, echo=print) -> dict:
     """Run every case of a sweep that is not already complete; return the sweep's status."""
     name, cases = expand(tree, overrides)
+    return run_cases(name, cases, out=out, jobs=jobs, force=force, executor=executor, scheduler=scheduler,
+                     progress=progress, echo=echo)
+
+
+def run_cases(name: str, cases: list[Case], out: str | Path = "results", jobs: int | None = None,
+              force: bool = False, executor: str = "local", scheduler: str | None = None,
+              progress: bool | None = None, echo=print, kind: str = "sweep") -> dict:
+    """Run the cases (results in <out>/<name>/cases/<id>.h5) that are not already complete."""
     root = prepare_dir(Path(out), name)
     log = SweepLog(root / "sweep.log")
     cores = os.cpu_count() or 1
@@ -215,7 +223,7 @@ def run_sweep(tree: dict, out: str | Path = "results", jobs: int | None = None, 
             skipped.append(case.id)
         else:
             todo.append((case, path))
-    echo(f"sweep {name}: {len(cases)} cases, {len(skipped)} already complete, {len(todo)} to run "
+    echo(f"{kind} {name}: {len(cases)} cases, {len(skipped)} already complete, {len(todo)} to run "
          f"({executor}, {jobs} job(s) x {threads} thread(s))")
     log.write(event="start", name=name, cases=len(cases), skipped=len(skipped), to_run=len(todo), executor=executor,
               jobs=jobs, threads=threads)
@@ -245,7 +253,7 @@ def run_sweep(tree: dict, out: str | Path = "results", jobs: int | None = None, 
     except KeyboardInterrupt:
         bar.close()
         log.write(event="interrupted")
-        echo("sweep interrupted: complete cases are kept; run the same command again to resume")
+        echo(f"{kind} interrupted: complete cases are kept; run the same command again to resume")
         raise
     bar.close()
     failed = {cid: r["error"] for cid, r in results.items() if r["status"] != "complete"}

@@ -1,0 +1,127 @@
+"""The speed-accuracy study, the fidelity presets and the end-time rule."""
+
+import json
+
+import h5py
+import numpy as np
+import pandas as pd
+import pytest
+
+from wallimpact import config as C
+from wallimpact.probes import StopRule
+from wallimpact.runner import run_case
+from wallimpact.study import expand_study, run_study, study_report
+
+TINY_STUDY = {
+    "name": "tiny",
+    "fidelity": "smoke",
+    "scene": {"length": 0.5},
+    "run": {"t_end": 0.04},
+    "study": {
+        "solvers": ["sph", "vof"],
+        "scenes": [{"angle_deg": 0, "v0": 4}, {"angle_deg": -45, "v0": 4}],
+        "refine": {"sph.d0": [0.08, 0.04, 0.02], "vof.dx": [0.08, 0.04, 0.02]},
+        "vary": {"fluid.c0": [120], "sph.cfl": [0.125]},
+    },
+}
+
+
+def test_expand_study_one_choice_at_a_time_and_shared_cases_run_once():
+    name, cases, rows = expand_study(TINY_STUDY)
+    assert name == "tiny"
+    # Per scene: SPH base (= d0 0.04 of the ladder) + 2 more levels + c0 + cfl; VOF base + 2 levels + c0.
+    assert len(cases) == 2 * (5 + 4)
+    assert len(rows) == 2 * (6 + 5)  # the base and its ladder level are two rows of one case
+    sph_cfl = [r for r in rows if r.key == "sph.cfl"]
+    assert {r.solver for r in sph_cfl} == {"sph"}  # a key of the SPH section is not varied for VOF
+    by_id = {c.id: c for c in cases}
+    fine = [r for r in rows if r.solver == "sph" and r.key == "sph.d0" and r.value == 0.02][0]
+    cfg = by_id[fine.case].config
+    assert cfg.sph.d0 == 0.02 and cfg.probes.spacing <= 0.02  # probes refined with the particles
+    assert cfg.fluid.c0 == 60.0  # the rest of the base (the smoke preset) is kept
+
+
+@pytest.mark.parametrize("study, key", [
+    ({"refine": {"sph.d0": [0.04, 0.02]}}, "study.refine.sph.d0"),
+    ({"refine": {"scene.gap": [0.01, 0.02, 0.04]}}, "study.refine.scene.gap"),
+    ({"vary": {"fluid.c0": [-1]}}, "study.vary.fluid.c0"),
+    ({"scenes": [{"angle_deg": 60}]}, "study.scenes[0]"),
+    ({"bogus": 1}, "study.bogus"),
+])
+def test_bad_study_sections_are_one_line_naming_the_key(study, key):
+    tree = json.loads(json.dumps(TINY_STUDY))
+    tree["study"].update(study)
+    with pytest.raises(C.ConfigError) as exc:
+        expand_study(tree)
+    assert str(exc.value).startswith(key) and "\n" not in str(exc.value)
+
+
+def test_tiny_study_end_to_end(tmp_path):
+    status = run_study(TINY_STUDY, out=tmp_path, jobs=1, echo=lambda m: None)
+    assert status["n_failed"] == 0 and status["n_complete"] == 18
+    root = tmp_path / "tiny"
+    summary = study_report(root, echo=lambda m: None)
+    df = pd.read_csv(root / "study.csv")
+    # The reference of each scene and solver is its finest level: its own error is exactly 0.
+    for _, g in df.groupby(["solver", "scene"]):
+        ref = g[(g.group == "refine") & (g.value.astype(float) == 0.02)]
+        assert len(ref) == 1 and ref.err_peak_force.iloc[0] == 0.0 and ref.err_impulse.iloc[0] == 0.0
+        assert (g.reference_case == ref.case.iloc[0]).all()
+    # Costs are recorded and finer runs cost more elements.
+    sph = df[(df.solver == "sph") & (df.group == "refine")].sort_values("value")
+    assert (np.diff(sph.groupby("value").elements.first().to_numpy()) < 0).all()
+    assert df.wall_time_s.gt(0).all() and df.n_steps.gt(0).all()
+    gt = pd.read_csv(root / "gci.csv")
+    assert set(gt.quantity) == {"peak_pressure", "quasi_static_peak", "peak_force", "impulse"}
+    assert len(gt) == 2 * 2 * 4  # solvers x scenes x quantities, one trio each
+    assert gt.gci_fine.ge(0).all()
+    for f in ("pareto_sph.png", "pareto_vof.png", "convergence_sph.png", "convergence_vof.png",
+              "end_time_rule.csv", "study_summary.json"):
+        assert (root / f).stat().st_size > 0
+    assert summary["n_complete"] == 18
+    # Resumable: a second run finds every case complete.
+    again = run_study(TINY_STUDY, out=tmp_path, jobs=1, echo=lambda m: None)
+    assert again["n_skipped"] == 18
+
+
+def test_stop_rule_fires_after_the_hold_and_never_on_a_steady_load():
+    dt, window = 0.001, 0.01
+    t = np.arange(0, 0.5, dt)
+    force = np.where(t < 0.1, 1.0, 0.05)  # a load that ends at 0.1 s
+    rule = StopRule(0.3, 0.05, window, dt)
+    fired = next(k for k, f in enumerate(force) if rule.update(float(f)))
+    # the median drops at 0.1 s; the rule waits hold = 0.05 s, and sees the interval window/2 late
+    assert rule.fired_at == pytest.approx(0.15, abs=2 * dt)
+    assert fired * dt == pytest.approx(0.15 + window / 2, abs=2 * dt)
+    steady = StopRule(0.3, 0.05, window, dt)
+    assert not any(steady.update(1.0) for _ in t)
+    off = StopRule(0.0, 0.05, window, dt)
+    assert not any(off.update(float(f)) for f in force)
+
+
+def test_run_stops_by_the_end_time_rule_and_says_so(tmp_path):
+    # A short block (0.2 m at 2 m/s) is spent long before t_end = 1 s.
+    cfg = C.resolve({"fidelity": "smoke", "scene": {"length": 0.2, "v0": 2.0},
+                     "run": {"t_end": 1.0, "stop_fraction": 0.2, "stop_hold": 0.05}})
+    s = run_case(cfg, out_dir=tmp_path, progress=False)
+    assert s["stopped_by"] == "end-time rule" and s["t_end_s"] < 0.9
+    with h5py.File(s["output"]) as f:
+        n = f["wall/time"].shape[0]
+        assert f.attrs["status"] == "complete" and n * cfg.run.sample_dt == pytest.approx(s["t_end_s"], abs=2e-3)
+        assert f["wall/force_mean"][:].max() > 0
+
+
+def test_fidelity_presets_sit_below_explicit_keys():
+    fast = C.resolve({"fidelity": "fast"})
+    assert (fast.sph.d0, fast.vof.dx, fast.fluid.c0) == (0.02, 0.02, 120.0)
+    assert C.resolve({"fidelity": "fast", "sph": {"d0": 0.01}}).sph.d0 == 0.01  # an explicit key wins
+    paper = C.resolve({"fidelity": "fast"}, {"fidelity": "paper"})  # --fidelity over the file's
+    assert (paper.sph.d0, paper.fluid.c0) == (0.005, 1400.0)
+    # The preset's name is not part of the result's identity: its values are.
+    spelled = C.resolve({key.split(".")[0]: {key.split(".")[1]: v} for key, v in []})
+    tree = {}
+    for key, v in C.FIDELITY["fast"].items():
+        tree.setdefault(key.split(".")[0], {})[key.split(".")[1]] = v
+    assert C.resolve(tree).hash() == fast.hash() and spelled.hash() != fast.hash()
+    with pytest.raises(C.ConfigError, match="^fidelity: 'best' is not allowed"):
+        C.resolve({"fidelity": "best"})

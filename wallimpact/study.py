@@ -1,0 +1,468 @@
+"""The speed-accuracy study (``wallimpact study configs/tradeoff.yaml``).
+
+A study config is an ordinary config (the *base*: scene, fluid, solvers' settings, or a
+``fidelity`` preset) plus a ``study:`` section::
+
+    study:
+      solvers: [sph, vof]
+      scenes:                      # scene keys of each study scene
+        - {angle_deg: 45, v0: 2}
+        - {angle_deg: -45, v0: 6}
+      refine:                      # the resolution ladder of each solver (three levels or more)
+        sph.d0: [0.04, 0.02, 0.01]
+        vof.dx: [0.04, 0.02, 0.01]
+      vary:                        # one numerical choice at a time, around the base
+        fluid.c0: [60, 240]
+        sph.cfl: [0.125]
+        scene.gap: [0.01, 0.04]
+        scene.length: [2.0]
+
+For every scene and solver it runs the base, each level of that solver's ladder, and each
+variation (a key of the other solver's section is not varied for this one).  Cases that
+resolve to the same config are run once.  The *reference* of a scene and solver is its
+finest ladder level, the most accurate run of that scene; every run's error is measured
+against it.  Cases are stored and resumed as a sweep's are (``<out>/<name>/cases``).
+
+The report (:func:`study_report`, from the HDF5 files alone) writes under ``<out>/<name>``:
+``study.csv`` (one row a run: settings, cost, values, errors), ``gci.csv`` (the Grid
+Convergence Index of each quantity from each three consecutive ladder levels, see
+:mod:`wallimpact.uncertainty`), ``pareto_<solver>.png`` (error against wall time),
+``convergence_<solver>.png`` (each quantity against the resolution, with the observed
+order), ``end_time_rule.csv`` (what the end-time rule would have saved and changed) and
+``study_summary.json``.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pandas as pd
+
+from .config import SOLVERS, ConfigError, _set_dotted, resolve
+from .probes import StopRule, quasi_static_peak
+from .sweep import Case, run_cases
+from .uncertainty import gci
+
+QUANTITIES = {  # summary key -> short name used in the tables
+    "peak_pressure_pa": "peak_pressure",
+    "quasi_static_peak_pa": "quasi_static_peak",
+    "peak_force_n_per_m": "peak_force",
+    "impulse_n_s_per_m": "impulse",
+}
+SHORT_KEYS = {"sph.d0": "d0", "vof.dx": "dx", "fluid.c0": "c0", "sph.cfl": "cfl", "vof.cfl": "cfl",
+              "scene.gap": "gap", "scene.length": "L", "run.t_end": "tend"}
+PLAN_FILE = "study_plan.json"
+
+
+@dataclass(frozen=True)
+class Run:
+    """One row of the study: a case seen as (solver, scene, what was varied)."""
+
+    case: str
+    solver: str
+    scene: str
+    angle_deg: float
+    v0: float
+    group: str  # "base", "refine" or the varied key
+    key: str  # the varied config key ("" for the base)
+    value: float | str | None
+
+
+def _label(key: str, value) -> str:
+    short = SHORT_KEYS.get(key, key.split(".")[-1])
+    text = f"{value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
+    return f"{short}{text}"
+
+
+def _scene_label(angle: float, v0: float) -> str:
+    return f"a{angle:+g}_v{v0:g}"
+
+
+def _check_list(key: str, values) -> list:
+    if not isinstance(values, list) or not values:
+        raise ConfigError(f"{key}: {values!r} is not allowed; expected a non-empty list")
+    return values
+
+
+def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[Case], list[Run]]:
+    """The study's name, its distinct cases and its rows (validated; errors name the key)."""
+    tree = copy.deepcopy(tree)
+    study = tree.pop("study", None)
+    if not isinstance(study, dict):
+        raise ConfigError(f"study: {study!r} is not allowed; expected a mapping with solvers, scenes, refine, vary")
+    unknown = set(study) - {"solvers", "scenes", "refine", "vary"}
+    if unknown:
+        k = sorted(unknown)[0]
+        raise ConfigError(f"study.{k}: is not a study key; allowed: solvers, scenes, refine, vary")
+    solvers = _check_list("study.solvers", study.get("solvers", list(SOLVERS)))
+    for s in solvers:
+        if s not in SOLVERS:
+            raise ConfigError(f"study.solvers: {s!r} is not allowed; expected one of {', '.join(SOLVERS)}")
+    scenes = _check_list("study.scenes", study.get("scenes"))
+    refine = study.get("refine") or {}
+    if not isinstance(refine, dict):
+        raise ConfigError(f"study.refine: {refine!r} is not allowed; expected a mapping like {{sph.d0: [...]}}")
+    ladders = {}
+    for key, values in refine.items():
+        solver = key.split(".")[0]
+        if solver not in SOLVERS:
+            raise ConfigError(f"study.refine.{key}: is not allowed; expected a key of the sph or vof section")
+        values = _check_list(f"study.refine.{key}", values)
+        if len(values) < 3:
+            raise ConfigError(f"study.refine.{key}: {values!r} is not allowed; expected at least three levels "
+                              "(the Grid Convergence Index needs three)")
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in values):
+            raise ConfigError(f"study.refine.{key}: {values!r} is not allowed; expected positive numbers")
+        ladders[solver] = (key, sorted({float(v) for v in values}, reverse=True))
+    vary = study.get("vary") or {}
+    if not isinstance(vary, dict):
+        raise ConfigError(f"study.vary: {vary!r} is not allowed; expected a mapping of config keys to lists")
+    for key, values in vary.items():
+        _check_list(f"study.vary.{key}", values)
+
+    base = resolve(tree, overrides)
+    name = base.name
+    cases: dict[str, Case] = {}
+    by_hash: dict[str, str] = {}
+    rows: list[Run] = []
+
+    def add(cfg_tree: dict, solver: str, scene: str, angle: float, v0: float, group: str, key: str, value,
+            where: str):
+        try:
+            cfg = resolve(cfg_tree)
+        except ConfigError as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+        h = cfg.hash()
+        if h not in by_hash:
+            cid = f"{solver}_{scene}_{'base' if group == 'base' else _label(key, value)}"
+            cid = "".join(c if c.isalnum() or c in "_.+-" else "-" for c in cid)
+            while cid in cases:
+                cid += "x"
+            by_hash[h] = cid
+            cases[cid] = Case(cid, {"solver": solver, "scene": scene, key or "base": value}, cfg)
+        rows.append(Run(by_hash[h], solver, scene, angle, v0, group, key, value))
+
+    for i, sc in enumerate(scenes):
+        if not isinstance(sc, dict):
+            raise ConfigError(f"study.scenes[{i}]: {sc!r} is not allowed; expected a mapping of scene keys")
+        for solver in solvers:
+            t = base.as_dict()
+            t["solver"] = solver
+            for k, v in sc.items():
+                _set_dotted(t, f"scene.{k}", v)
+            try:
+                cfg0 = resolve(t)
+            except ConfigError as exc:
+                raise ConfigError(f"study.scenes[{i}]: {exc}") from None
+            angle, v0 = cfg0.scene.angle_deg, cfg0.scene.v0
+            label = _scene_label(angle, v0)
+            add(t, solver, label, angle, v0, "base", "", None, f"study.scenes[{i}]")
+            if solver in ladders:
+                key, values = ladders[solver]
+                for v in values:
+                    tt = copy.deepcopy(t)
+                    _set_dotted(tt, key, v)
+                    _align_probes(tt, solver, key, v)
+                    add(tt, solver, label, angle, v0, "refine", key, v, f"study.refine.{key}")
+            for key, values in vary.items():
+                section = key.split(".")[0]
+                if section in SOLVERS and section != solver:
+                    continue
+                for v in values:
+                    tt = copy.deepcopy(t)
+                    _set_dotted(tt, key, v)
+                    add(tt, solver, label, angle, v0, key, key, v, f"study.vary.{key}")
+    return name, list(cases.values()), rows
+
+
+def _align_probes(tree: dict, solver: str, key: str, value: float):
+    """SPH probe points may be no farther apart than d0: refine them with the particles."""
+    if solver == "sph" and key == "sph.d0":
+        spacing = tree.get("probes", {}).get("spacing")
+        if spacing is not None and spacing > value:
+            tree["probes"]["spacing"] = value
+
+
+def run_study(tree: dict, out: str | Path = "results", jobs: int | None = None, force: bool = False,
+              executor: str = "local", scheduler: str | None = None, overrides: dict | None = None,
+              progress: bool | None = None, echo=print) -> dict:
+    """Run every case of the study that is not complete; write the plan beside the cases."""
+    name, cases, rows = expand_study(tree, overrides)
+    root = Path(out) / name
+    root.mkdir(parents=True, exist_ok=True)
+    _atomic_write(root / PLAN_FILE, json.dumps({"name": name, "rows": [r.__dict__ for r in rows]}, indent=1))
+    return run_cases(name, cases, out=out, jobs=jobs, force=force, executor=executor, scheduler=scheduler,
+                     progress=progress, echo=echo, kind="study")
+
+
+def _atomic_write(path: Path, text: str):
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(text + "\n")
+    os.replace(tmp, path)
+
+
+# --- the report ---------------------------------------------------------------------------
+def _case_attrs(path: Path) -> dict | None:
+    try:
+        with h5py.File(path, "r") as f:
+            attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items()}
+    except OSError:
+        return None
+    return attrs if attrs.get("status") == "complete" else None
+
+
+def load_study(root: str | Path) -> pd.DataFrame:
+    """The study's rows joined with their cases' summaries (rows whose case is not complete
+    are kept, with NaN values, so a partial study reports what it has)."""
+    root = Path(root)
+    plan = json.loads((root / PLAN_FILE).read_text())
+    cols = ["wall_time_s", "cpu_time_s", "n_steps", "n_particles", "n_cells", "t_end_s", *QUANTITIES,
+            "max_density_error", "mass_relative_change"]
+    cache: dict[str, dict | None] = {}
+    rows = []
+    for r in plan["rows"]:
+        if r["case"] not in cache:
+            cache[r["case"]] = _case_attrs(root / "cases" / f"{r['case']}.h5")
+        a = cache[r["case"]] or {}
+        row = dict(r)
+        row["complete"] = bool(a)
+        for c in cols:
+            row[c] = a.get(c, np.nan)
+        row["elements"] = row["n_particles"] if r["solver"] == "sph" else row["n_cells"]
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    df["setting"] = [("base" if g == "base" else _label(k, v)) for g, k, v in zip(df.group, df.key, df.value)]
+    # Errors against the reference: the finest ladder level of the scene and solver.
+    for q in QUANTITIES:
+        df[f"err_{QUANTITIES[q]}"] = np.nan
+    df["reference_case"] = ""
+    for _, g in df.groupby(["solver", "scene"]):
+        ladder = g[(g.group == "refine") & g.complete]
+        if ladder.empty:
+            continue
+        ref = ladder.loc[ladder.value.astype(float).idxmin()]
+        df.loc[g.index, "reference_case"] = ref.case
+        for q, short in QUANTITIES.items():
+            if ref[q] and np.isfinite(ref[q]):
+                df.loc[g.index, f"err_{short}"] = g[q] / ref[q] - 1.0
+    return df
+
+
+def gci_table(df: pd.DataFrame) -> pd.DataFrame:
+    """The GCI of every quantity from every three consecutive complete ladder levels."""
+    out = []
+    for (solver, scene), g in df[(df.group == "refine") & df.complete].groupby(["solver", "scene"]):
+        g = g.drop_duplicates("case").sort_values("value", key=lambda s: s.astype(float))
+        h = g.value.astype(float).to_numpy()
+        for k in range(len(g) - 2):
+            trio = g.iloc[k:k + 3]
+            for q, short in QUANTITIES.items():
+                phi = trio[q].to_numpy(float)
+                if not np.all(np.isfinite(phi)):
+                    continue
+                res = gci(h[k:k + 3], phi)
+                out.append({"solver": solver, "scene": scene, "angle_deg": trio.angle_deg.iloc[0],
+                            "v0": trio.v0.iloc[0], "key": trio.key.iloc[0], "quantity": short,
+                            "h_fine": res.h[0], "h_medium": res.h[1], "h_coarse": res.h[2],
+                            "phi_fine": res.phi[0], "phi_medium": res.phi[1], "phi_coarse": res.phi[2],
+                            "observed_order": res.order, "order_used": res.order_used,
+                            "safety_factor": res.safety_factor, "convergence": res.convergence,
+                            "phi_extrapolated": res.phi_extrapolated,
+                            "gci_fine": res.gci_fine, "gci_medium": res.gci_medium})
+    return pd.DataFrame(out)
+
+
+def evaluate_end_time_rule(case_files, rules=((0.2, 0.05), (0.3, 0.05), (0.5, 0.05), (0.3, 0.1))) -> pd.DataFrame:
+    """What each end-time rule (fraction, hold) would have done to each complete case, from its
+    stored series: the stop time and the change of every quantity against the whole run.
+    Impulse is compared as the integral of the interval-mean force up to the stop."""
+    rows = []
+    for path in case_files:
+        try:
+            with h5py.File(path, "r") as f:
+                if f.attrs.get("status") != "complete":
+                    continue
+                w = f["wall"]
+                t = w["time"][:]
+                p_max, p_mean = w["pressure"][:], w["pressure_mean"][:]
+                f_max, f_mean = w["force"][:], w["force_mean"][:]
+                cfg = resolve(_yaml(f.attrs["config_yaml"]))
+        except (OSError, KeyError):
+            continue
+        dt, window = cfg.run.sample_dt, cfg.probes.qs_window
+        full = _quantities(p_max, p_mean, f_max, f_mean, dt, window)
+        for frac, hold in rules:
+            rule = StopRule(frac, max(hold, window), window, dt)
+            n = len(t)
+            for k in range(len(t)):
+                if rule.update(float(f_mean[k])):
+                    n = k + 1
+                    break
+            cut = _quantities(p_max[:n], p_mean[:n], f_max[:n], f_mean[:n], dt, window)
+            row = {"case": Path(path).stem, "solver": cfg.solver, "angle_deg": cfg.scene.angle_deg,
+                   "v0": cfg.scene.v0, "stop_fraction": frac, "stop_hold_s": max(hold, window),
+                   "t_full_s": len(t) * dt, "t_stop_s": n * dt, "time_saved_fraction": 1.0 - n / len(t)}
+            for q in full:
+                row[f"change_{q}"] = cut[q] / full[q] - 1.0 if full[q] else 0.0
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _yaml(text):
+    import yaml
+    return yaml.safe_load(text)
+
+
+def _quantities(p_max, p_mean, f_max, f_mean, dt, window) -> dict:
+    qs, _, _ = quasi_static_peak(p_mean, dt, window)
+    return {"peak_pressure": float(p_max.max(initial=0.0)), "quasi_static_peak": qs,
+            "peak_force": float(f_max.max(initial=0.0)), "impulse": float(np.sum(f_mean) * dt)}
+
+
+def _plot_pareto(df: pd.DataFrame, solver: str, path: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    g = df[(df.solver == solver) & df.complete]
+    if g.empty:
+        return None
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.4))
+    for ax, short in zip(axes, ("peak_pressure", "peak_force", "impulse")):
+        agg = g.groupby("setting").agg(wall=("wall_time_s", "median"),
+                                       err=(f"err_{short}", lambda e: float(np.nanmedian(np.abs(e)))))
+        agg = agg[np.isfinite(agg.err)]
+        ref = agg.err <= 0
+        shown = agg[~ref]
+        ax.loglog(shown.wall, shown.err, "o")
+        for label, r in shown.iterrows():
+            ax.annotate(label, (r.wall, r.err), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        # the Pareto front: no setting is both cheaper and more accurate
+        front = shown.sort_values("wall")
+        best, fx, fy = math.inf, [], []
+        for _, r in front.iterrows():
+            if r.err < best:
+                best = r.err
+                fx.append(r.wall)
+                fy.append(r.err)
+        ax.step(fx, fy, where="post", lw=0.8, alpha=0.6)
+        ax.set_xlabel("wall time per run (median over scenes) [s]")
+        ax.set_ylabel(f"|{short} error| vs finest run (median)")
+        ax.set_title(short.replace("_", " "))
+        ax.grid(alpha=0.3, which="both")
+    fig.suptitle(f"{solver.upper()}: accuracy against cost (reference = finest ladder level; "
+                 f"{g.scene.nunique()} scenes)", fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
+    return path
+
+
+def _plot_convergence(df: pd.DataFrame, gt: pd.DataFrame, solver: str, path: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    g = df[(df.solver == solver) & (df.group == "refine") & df.complete]
+    if g.empty:
+        return None
+    fig, axes = plt.subplots(1, 4, figsize=(17, 4.2))
+    for ax, (q, short) in zip(axes, QUANTITIES.items()):
+        for scene, s in g.groupby("scene"):
+            s = s.drop_duplicates("case").sort_values("value", key=lambda v: v.astype(float))
+            label = scene
+            if not gt.empty:
+                row = gt[(gt.solver == solver) & (gt.scene == scene) & (gt.quantity == short)]
+                if len(row):
+                    r = row.iloc[0]
+                    label += f" (p = {r.observed_order:.2f}, {r.convergence})"
+            ax.semilogx(s.value.astype(float), s[q] / 1e3, "o-", label=label)
+        ax.set_xlabel(f"{g.key.iloc[0]} [m]")
+        ax.set_ylabel(f"{short.replace('_', ' ')} [k{'Pa' if 'pa' in q else 'N/m' if 'force' in q else 'N s/m'}]")
+        ax.invert_xaxis()
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=6)
+    fig.suptitle(f"{solver.upper()}: convergence with resolution (observed order p from the three finest "
+                 "levels)", fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
+    return path
+
+
+def _save(fig, path: Path):
+    import matplotlib.pyplot as plt
+    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
+    fig.savefig(tmp, dpi=130)
+    os.replace(tmp, path)
+    plt.close(fig)
+
+
+def study_report(root: str | Path, echo=print) -> dict:
+    """Write the study's tables and plots from its HDF5 files; return the summary."""
+    root = Path(root)
+    if not (root / PLAN_FILE).exists():
+        raise FileNotFoundError(f"{root}: no {PLAN_FILE} (run `wallimpact study CONFIG` first)")
+    df = load_study(root)
+    _atomic_csv(df, root / "study.csv")
+    gt = gci_table(df)
+    _atomic_csv(gt, root / "gci.csv")
+    plots = []
+    for solver in sorted(df.solver.unique()):
+        for fn, name in ((_plot_pareto, "pareto"), (_plot_convergence, "convergence")):
+            args = (df, solver, root / f"{name}_{solver}.png") if fn is _plot_pareto else \
+                (df, gt, solver, root / f"{name}_{solver}.png")
+            p = fn(*args)
+            if p is not None:
+                plots.append(str(p.name))
+    files = sorted({root / "cases" / f"{c}.h5" for c in df[df.complete].case})
+    etr = evaluate_end_time_rule(files)
+    _atomic_csv(etr, root / "end_time_rule.csv")
+    summary = {"n_rows": int(len(df)), "n_cases": int(df.case.nunique()),
+               "n_complete": int(df[df.complete].case.nunique()), "plots": plots,
+               "cost_s": float(df.drop_duplicates("case").wall_time_s.sum(skipna=True)),
+               "settings": _settings_summary(df), "end_time_rule": _rule_summary(etr)}
+    _atomic_write(root / "study_summary.json", json.dumps(summary, indent=2, default=float))
+    echo(f"study {root.name}: {summary['n_complete']} of {summary['n_cases']} cases complete; "
+         f"wrote study.csv, gci.csv, end_time_rule.csv, {', '.join(plots)}")
+    return summary
+
+
+def _settings_summary(df: pd.DataFrame) -> dict:
+    """Per solver and setting: median wall time and median |error| of each quantity over scenes."""
+    out = {}
+    for (solver, setting), g in df[df.complete].groupby(["solver", "setting"]):
+        out.setdefault(solver, {})[setting] = {
+            "n_scenes": int(g.scene.nunique()), "median_wall_time_s": float(g.wall_time_s.median()),
+            **{f"median_abs_err_{s}": float(np.nanmedian(np.abs(g[f"err_{s}"]))) if g[f"err_{s}"].notna().any()
+               else None for s in QUANTITIES.values()}}
+    return out
+
+
+def _rule_summary(etr: pd.DataFrame) -> list:
+    out = []
+    if etr.empty:
+        return out
+    for (frac, hold), g in etr.groupby(["stop_fraction", "stop_hold_s"]):
+        entry = {"stop_fraction": frac, "stop_hold_s": hold, "n_cases": int(len(g)),
+                 "time_saved_fraction_total": float(1.0 - g.t_stop_s.sum() / g.t_full_s.sum())}
+        for q in ("peak_pressure", "quasi_static_peak", "peak_force", "impulse"):
+            c = np.abs(g[f"change_{q}"])
+            entry[f"max_abs_change_{q}"] = float(c.max())
+            entry[f"n_cases_changed_over_1pct_{q}"] = int((c > 0.01).sum())
+        out.append(entry)
+    return out
+
+
+def _atomic_csv(df: pd.DataFrame, path: Path):
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    df.to_csv(tmp, index=False)
+    os.replace(tmp, path)
+
+
+__all__ = ["expand_study", "run_study", "study_report", "load_study", "gci_table", "evaluate_end_time_rule"]
