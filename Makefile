@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run table1 table1-paper figures docs test test-slow bench lint clean
+.PHONY: install run table1 table1-paper study figures docs test test-slow bench lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,10 @@ table1: $(STAMP)
 ## The same at the paper's resolution (days of CPU on 2 cores).
 table1-paper: $(STAMP)
 	$(BIN)/wallimpact sweep configs/table1_paper.yaml --out results
+
+## The speed-accuracy study of part 4 (about 50 min on 2 cores): results/tradeoff/.
+study: $(STAMP)
+	$(BIN)/wallimpact study configs/tradeoff.yaml --out results
 
 ## The paper's Figures 5 and 6: pressure fields of both solvers at v0 = 2 m/s, alpha = +-45 deg.
 FRAME_TIMES ?= 0.02,0.05,0.1,0.2

@@ -1,19 +1,12 @@
 # The paper's study at the paper's resolution: SPH d0 = 0.005 m (80,000 particles), VOF
-# dx = 0.01 m, c0 = 1400 m/s.  114 cases; each SPH case costs ~2 h on 2 cores.
+# dx = 0.01 m, c0 = 1400 m/s (the paper preset).  114 cases; each SPH case costs ~40 min on
+# 2 cores (65,000 steps of 80,000 particles at 2.2 M particle-steps/s).
 name: table1_paper
 scene:
   kind: wall_impact
   length: 4.0
   h0: 0.5
-fluid:
-  c0: 1400.0
-sph:
-  d0: 0.005
-vof:
-  dx: 0.01
-probes:
-  spacing: 0.005
-  qs_window: 0.005
+fidelity: paper
 run:
   t_end: 0.3
   sample_dt: 0.0001

@@ -72,8 +72,8 @@ def test_tiny_study_end_to_end(tmp_path):
     assert (np.diff(sph.groupby("value").elements.first().to_numpy()) < 0).all()
     assert df.wall_time_s.gt(0).all() and df.n_steps.gt(0).all()
     gt = pd.read_csv(root / "gci.csv")
-    assert set(gt.quantity) == {"peak_pressure", "quasi_static_peak", "peak_force", "impulse"}
-    assert len(gt) == 2 * 2 * 4  # solvers x scenes x quantities, one trio each
+    assert set(gt.quantity) == {"peak_pressure", "quasi_static_peak", "quasi_static_scaled", "peak_force", "impulse"}
+    assert len(gt) == 2 * 2 * 5  # solvers x scenes x quantities, one trio each
     assert gt.gci_fine.ge(0).all()
     for f in ("pareto_sph.png", "pareto_vof.png", "convergence_sph.png", "convergence_vof.png",
               "end_time_rule.csv", "study_summary.json"):
@@ -125,3 +125,25 @@ def test_fidelity_presets_sit_below_explicit_keys():
     assert C.resolve(tree).hash() == fast.hash() and spelled.hash() != fast.hash()
     with pytest.raises(C.ConfigError, match="^fidelity: 'best' is not allowed"):
         C.resolve({"fidelity": "best"})
+
+
+def test_uncertainty_comes_from_the_nearest_study_scene_at_the_same_resolution(tmp_path):
+    from wallimpact.report import attach_uncertainty
+    g = pd.DataFrame([
+        {"solver": "sph", "scene": "a+45_v2", "angle_deg": 45, "v0": 2, "quantity": "quasi_static_peak",
+         "h_fine": 0.01, "h_medium": 0.02, "gci_fine": 0.05, "gci_medium": 0.2},
+        {"solver": "sph", "scene": "a-45_v2", "angle_deg": -45, "v0": 2, "quantity": "quasi_static_peak",
+         "h_fine": 0.01, "h_medium": 0.02, "gci_fine": 0.07, "gci_medium": 0.4},
+    ])
+    path = tmp_path / "gci.csv"
+    g.to_csv(path, index=False)
+    cases = pd.DataFrame([
+        {"solver": "sph", "angle_deg": 40.0, "v0": 4.0, "resolution_m": 0.02},   # nearest: +45, medium
+        {"solver": "sph", "angle_deg": -30.0, "v0": 2.0, "resolution_m": 0.01},  # nearest: -45, fine
+        {"solver": "vof", "angle_deg": 40.0, "v0": 4.0, "resolution_m": 0.02},   # no VOF rows
+        {"solver": "sph", "angle_deg": 40.0, "v0": 4.0, "resolution_m": 0.005},  # a level not studied
+    ])
+    out = attach_uncertainty(cases, path)
+    np.testing.assert_array_equal(out.gci_quasi_static_peak.to_numpy()[:2], [0.2, 0.07])
+    assert out.gci_quasi_static_peak.iloc[2:].isna().all()
+    assert list(out.gci_scene) == ["a+45_v2", "a-45_v2", "", ""]

@@ -72,21 +72,24 @@ GUARD_KEYS = ("max_density_error", "max_steps")
 # Fidelity presets: resolution, sound speed and sampling named together.  Each is a set of
 # dotted keys applied on top of the defaults and below everything the user gives explicitly.
 # Their measured cost and error on the study scenes are in the README (section "Fidelity
-# presets") and results/tradeoff/.  The quasi-static window grows with the acoustic phase
-# h0/c0 (4 ms at 120 m/s): it must be more than twice that long.
+# presets") and results/tradeoff/.  The quasi-static window is 10 h0/c0 (rounded up): the
+# acoustic phase rings for several periods 4 h0/c0 of the block's depth, and at a reduced c0
+# a shorter window lets it into the "quasi-static" peak (measured, alpha = 0, v0 = 4 m/s,
+# c0 = 120 m/s: a 20 ms window gave SPH 63 kPa at t = 9 ms against the VOF solver's 32 kPa;
+# a 40 ms window gives 23.6 and 23.2 kPa, both in the run-up phase).
 FIDELITY: dict[str, dict[str, Any]] = {
     # The paper's resolution and sound speed (section 2 and 3): days of CPU for Table 1.
     "paper": {"sph.d0": 0.005, "vof.dx": 0.01, "fluid.c0": 1400.0, "probes.spacing": 0.005,
               "probes.qs_window": 0.005, "run.sample_dt": 1e-4},
     # Half the paper's SPH resolution, the paper's VOF grid, c0 = 40 x the largest v0 (6 m/s).
     "standard": {"sph.d0": 0.01, "vof.dx": 0.01, "fluid.c0": 240.0, "probes.spacing": 0.005,
-                 "probes.qs_window": 0.01, "run.sample_dt": 1e-4, "run.max_density_error": 0.5},
+                 "probes.qs_window": 0.025, "run.sample_dt": 1e-4, "run.max_density_error": 0.5},
     # What make table1 runs: c0 = 20 x the largest v0, a quarter of the paper's SPH resolution.
     "fast": {"sph.d0": 0.02, "vof.dx": 0.02, "fluid.c0": 120.0, "probes.spacing": 0.01,
-             "probes.qs_window": 0.02, "run.sample_dt": 2e-4, "run.max_density_error": 0.5},
+             "probes.qs_window": 0.04, "run.sample_dt": 2e-4, "run.max_density_error": 0.5},
     # Checks that a set-up runs end to end in seconds; its numbers are not results.
     "smoke": {"sph.d0": 0.04, "vof.dx": 0.04, "fluid.c0": 60.0, "probes.spacing": 0.02,
-              "probes.qs_window": 0.04, "run.sample_dt": 5e-4, "run.max_density_error": 0.5},
+              "probes.qs_window": 0.1, "run.sample_dt": 5e-4, "run.max_density_error": 0.5},
 }
 FIDELITY_NAMES = tuple(FIDELITY)
 

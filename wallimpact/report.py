@@ -103,10 +103,50 @@ def load_cases(root: str | Path) -> pd.DataFrame:
         try:
             with h5py.File(path, "r") as f:
                 row.update(sensor_values(f))
+                cfg = yaml.safe_load(f.attrs["config_yaml"])
+                row["resolution_m"] = cfg["sph"]["d0"] if row["solver"] == "sph" else cfg["vof"]["dx"]
         except (OSError, KeyError):
             pass
         rows.append(row)
-    return pd.DataFrame(rows, columns=LONG_COLUMNS + SENSOR_COLUMNS + ["qs_scaled_window_s"])
+    return pd.DataFrame(rows, columns=LONG_COLUMNS + SENSOR_COLUMNS + ["qs_scaled_window_s", "resolution_m"])
+
+
+# Which study quantity carries the uncertainty of each definition's peak.
+GCI_QUANTITY = {"quasi_static": "quasi_static_peak", "instantaneous": "peak_pressure",
+                "quasi_static_scaled": "quasi_static_scaled"}
+GCI_COLUMNS = {"peak_pressure": "peak_pressure_pa", "quasi_static_peak": "quasi_static_peak_pa",
+               "quasi_static_scaled": "qs_scaled_pa", "peak_force": "peak_force_n_per_m",
+               "impulse": "impulse_n_s_per_m"}
+
+
+def attach_uncertainty(cases: pd.DataFrame, gci_path: Path | None) -> pd.DataFrame:
+    """Add, for every case, the relative numerical uncertainty (GCI) of each quantity at the
+    resolution it ran at, from the study's three-level refinement of the nearest study scene
+    (same solver; nearest angle, then nearest v0).  ``gci_<quantity>`` is relative (0.1 = 10%),
+    ``gci_scene`` names the study scene it came from; NaN where the study has no such level."""
+    cases = cases.copy()
+    for q in GCI_COLUMNS:
+        cases[f"gci_{q}"] = np.nan
+    cases["gci_scene"] = ""
+    if gci_path is None or not Path(gci_path).exists():
+        return cases
+    g = pd.read_csv(gci_path)
+    if g.empty:
+        return cases
+    for idx, c in cases.iterrows():
+        h = c.get("resolution_m", np.nan)
+        if not np.isfinite(h):
+            continue
+        cand = g[(g.solver == c.solver) & (np.isclose(g.h_fine, h) | np.isclose(g.h_medium, h))]
+        if cand.empty:
+            continue
+        d = (np.abs(cand.angle_deg - c.angle_deg) * 100 + np.abs(cand.v0 - c.v0))
+        scene = cand.loc[d.idxmin(), "scene"]
+        for _, r in cand[cand.scene == scene].iterrows():
+            value = r.gci_fine if np.isclose(r.h_fine, h) else r.gci_medium
+            cases.loc[idx, f"gci_{r.quantity}"] = value
+        cases.loc[idx, "gci_scene"] = scene
+    return cases
 
 
 def sensor_comparison(cases: pd.DataFrame) -> pd.DataFrame:
@@ -151,8 +191,11 @@ def compare_with_paper(cases: pd.DataFrame, definition: str = DEFAULT_DEFINITION
         p_f3d = paper.loc[key, "Flow3D"] if key in paper.index else np.nan
         ours = float(c[column])
         same = p_sph if c.solver == "sph" else p_f3d
+        gq = GCI_QUANTITY.get(definition)
+        rel = float(c.get(f"gci_{gq}", np.nan)) if gq else np.nan
         rows.append({"solver": c.solver, "angle_deg": c.angle_deg, "v0": c.v0, "definition": definition,
-                     "ours_pa": ours, "paper_sph_pa": p_sph, "paper_flow3d_pa": p_f3d,
+                     "ours_pa": ours, "ours_uncertainty_pa": ours * rel if np.isfinite(rel) else np.nan,
+                     "paper_sph_pa": p_sph, "paper_flow3d_pa": p_f3d,
                      "ratio_to_paper_sph": ours / p_sph, "ratio_to_paper_flow3d": ours / p_f3d,
                      "ratio_to_paper_same_method": ours / same})
     return pd.DataFrame(rows).sort_values(["solver", "v0", "angle_deg"], ascending=[True, True, False])
@@ -214,9 +257,13 @@ def figure7(vs: pd.DataFrame, root: Path) -> pd.DataFrame:
         for solver, style in (("sph", "-"), ("vof", "--")):
             g = vs[(vs.solver == solver) & (vs.v0 == v0)].sort_values("angle_deg")
             if len(g):
-                ax.plot(g.angle_deg, g.ours_pa / 1e3, style, lw=1.6, label=f"wallimpact {solver.upper()}")
-                rows += [{"series": f"wallimpact_{solver}", "v0": v0, "angle_deg": a, "pressure_pa": p}
-                         for a, p in zip(g.angle_deg, g.ours_pa)]
+                line, = ax.plot(g.angle_deg, g.ours_pa / 1e3, style, lw=1.6, label=f"wallimpact {solver.upper()}")
+                unc = g.ours_uncertainty_pa.to_numpy(float)
+                if np.isfinite(unc).any():  # the GCI of the study scene nearest each case
+                    ax.errorbar(g.angle_deg, g.ours_pa / 1e3, yerr=np.nan_to_num(unc) / 1e3, fmt="none",
+                                ecolor=line.get_color(), elinewidth=0.8, capsize=2, alpha=0.7)
+                rows += [{"series": f"wallimpact_{solver}", "v0": v0, "angle_deg": a, "pressure_pa": p,
+                          "uncertainty_pa": u} for a, p, u in zip(g.angle_deg, g.ours_pa, unc)]
         for name, marker in (("SPH", "o"), ("Flow3D", "s")):
             g = paper[(paper.solver == name) & (paper.v0_m_s == v0)].sort_values("angle_deg")
             ax.plot(g.angle_deg, g.max_pressure_pa / 1e3, marker, ms=4, mfc="none", label=f"paper {name}")
@@ -228,7 +275,9 @@ def figure7(vs: pd.DataFrame, root: Path) -> pd.DataFrame:
         ax.set_xlim(47, -47)
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
-    fig.suptitle(f"Figure 7: maximum wall pressure ({definition} peak)", fontsize=10)
+    has_unc = "ours_uncertainty_pa" in vs and np.isfinite(vs.ours_uncertainty_pa.to_numpy(float)).any()
+    fig.suptitle(f"Figure 7: maximum wall pressure ({definition} peak"
+                 + ("; error bars: GCI of the study's nearest scene" if has_unc else "") + ")", fontsize=10)
     fig.tight_layout()
     for ext in ("png", "pdf"):
         path = root / f"figure7.{ext}"
@@ -241,8 +290,12 @@ def figure7(vs: pd.DataFrame, root: Path) -> pd.DataFrame:
     return data
 
 
-def make_report(root: str | Path, definition: str = DEFAULT_DEFINITION, echo=print) -> dict:
-    """Write every report file of the sweep at root; return the summary."""
+def make_report(root: str | Path, definition: str = DEFAULT_DEFINITION, echo=print,
+                uncertainty: str | Path | None = "auto") -> dict:
+    """Write every report file of the sweep at root; return the summary.
+
+    ``uncertainty``: the gci.csv of a study (see :mod:`wallimpact.study`); "auto" takes
+    ``<root>/../tradeoff/gci.csv`` when it exists (the study beside the sweep), None none."""
     if definition not in DEFINITIONS:
         raise ValueError(f"definition: {definition!r} is not allowed; expected one of {', '.join(DEFINITIONS)}")
     root = Path(root)
@@ -250,6 +303,9 @@ def make_report(root: str | Path, definition: str = DEFAULT_DEFINITION, echo=pri
     if cases.empty:
         raise FileNotFoundError(f"{root}: no complete case files under {root / 'cases'}")
     cases = cases.sort_values(["solver", "v0", "angle_deg"], ascending=[True, True, False])
+    if uncertainty == "auto":
+        uncertainty = root.parent / "tradeoff" / "gci.csv"
+    cases = attach_uncertainty(cases, Path(uncertainty) if uncertainty else None)
     _atomic_csv(cases, root / "table1_long.csv", index=False)
     column = DEFINITIONS[definition][0]
     wide = cases.pivot_table(index=["solver", "v0"], columns="angle_deg", values=column)

@@ -53,11 +53,12 @@ from .uncertainty import gci
 QUANTITIES = {  # summary key -> short name used in the tables
     "peak_pressure_pa": "peak_pressure",
     "quasi_static_peak_pa": "quasi_static_peak",
+    "qs_scaled_pa": "quasi_static_scaled",  # report.DEFINITIONS["quasi_static_scaled"], from the series
     "peak_force_n_per_m": "peak_force",
     "impulse_n_s_per_m": "impulse",
 }
 SHORT_KEYS = {"sph.d0": "d0", "vof.dx": "dx", "fluid.c0": "c0", "sph.cfl": "cfl", "vof.cfl": "cfl",
-              "scene.gap": "gap", "scene.length": "L", "run.t_end": "tend"}
+              "scene.gap": "gap", "scene.length": "L", "run.t_end": "tend", "fidelity": "preset"}
 PLAN_FILE = "study_plan.json"
 
 
@@ -78,7 +79,7 @@ class Run:
 def _label(key: str, value) -> str:
     short = SHORT_KEYS.get(key, key.split(".")[-1])
     text = f"{value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
-    return f"{short}{text}"
+    return f"{short}-{text}"
 
 
 def _scene_label(angle: float, v0: float) -> str:
@@ -129,6 +130,10 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
 
     base = resolve(tree, overrides)
     name = base.name
+    raw = copy.deepcopy(tree)
+    for k, v in (overrides or {}).items():
+        if k != "fidelity":
+            _set_dotted(raw, k, v)
     cases: dict[str, Case] = {}
     by_hash: dict[str, str] = {}
     rows: list[Run] = []
@@ -176,8 +181,15 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
                 if section in SOLVERS and section != solver:
                     continue
                 for v in values:
-                    tt = copy.deepcopy(t)
-                    _set_dotted(tt, key, v)
+                    if key == "fidelity":
+                        # a preset: applied to the file as written (its explicit keys still win)
+                        tt = copy.deepcopy(raw)
+                        tt.update(fidelity=v, solver=solver)
+                        for k, val in sc.items():
+                            _set_dotted(tt, f"scene.{k}", val)
+                    else:
+                        tt = copy.deepcopy(t)
+                        _set_dotted(tt, key, v)
                     add(tt, solver, label, angle, v0, key, key, v, f"study.vary.{key}")
     return name, list(cases.values()), rows
 
@@ -210,12 +222,17 @@ def _atomic_write(path: Path, text: str):
 
 # --- the report ---------------------------------------------------------------------------
 def _case_attrs(path: Path) -> dict | None:
+    """A complete case's summary attributes plus its sensor-model peaks (None if incomplete)."""
+    from .report import sensor_values
     try:
         with h5py.File(path, "r") as f:
             attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items()}
-    except OSError:
+            if attrs.get("status") != "complete":
+                return None
+            attrs.update(sensor_values(f))
+    except (OSError, KeyError):
         return None
-    return attrs if attrs.get("status") == "complete" else None
+    return attrs
 
 
 def load_study(root: str | Path) -> pd.DataFrame:
@@ -372,7 +389,7 @@ def _plot_convergence(df: pd.DataFrame, gt: pd.DataFrame, solver: str, path: Pat
     g = df[(df.solver == solver) & (df.group == "refine") & df.complete]
     if g.empty:
         return None
-    fig, axes = plt.subplots(1, 4, figsize=(17, 4.2))
+    fig, axes = plt.subplots(1, len(QUANTITIES), figsize=(4.2 * len(QUANTITIES), 4.2))
     for ax, (q, short) in zip(axes, QUANTITIES.items()):
         for scene, s in g.groupby("scene"):
             s = s.drop_duplicates("case").sort_values("value", key=lambda v: v.astype(float))
