@@ -1,12 +1,19 @@
 """Benchmark of the VOF solver on the paper scene (make bench).
 
 The paper scene (alpha = 0, v0 = 4 m/s, c0 = 1400 m/s) at dx = 0.01 m: prints the number of
-cells, time steps per simulated second, cell-steps per second on 1 and on all threads, and
-the wall time to simulate the first 0.1 s (measured over --sim-time and scaled when
-shorter).  Usage: python bench/bench_vof.py [--dx DX] [--sim-time T]
+cells, time steps per simulated second, cell-steps per second on 1 and on all threads, the
+time per step split into momentum (damped pressure + face velocities), velocity extension,
+mass transport (two sweeps + volume fractions) and equation of state, and the wall time to
+simulate the first 0.1 s (measured over --sim-time from t = 0 and scaled when shorter; the
+liquid spreads, so the later steps cost a little more than the first ones).  The machine is a
+shared virtual one whose speed varies from minute to minute (up to 2x seen), so each thread
+count is measured ``--repeats`` times, alternating, each time from a fresh solver, and the
+best and the median repeat are printed; the best is the figure the README quotes.
+Usage: python bench/bench_vof.py [--dx DX] [--sim-time T] [--repeats R] [--json]
 """
 
 import argparse
+import json
 import time
 
 import numba
@@ -17,15 +24,21 @@ from wallimpact.scene import build
 from wallimpact.vof.solver import VOFSolver
 
 
-def measure(threads: int, dx: float, sim_time: float) -> dict:
-    numba.set_num_threads(threads)
+def make_solver(dx: float) -> VOFSolver:
     cfg = C.resolve({"solver": "vof", "scene": {"angle_deg": 0.0, "v0": 4.0}, "vof": {"dx": dx},
                      "probes": {"spacing": 0.005}})
     scene = build(cfg)
-    solver = VOFSolver(scene, cfg, build_probes(scene, 0.005))
-    for _ in range(3):  # warm-up: compile and cache
+    return VOFSolver(scene, cfg, build_probes(scene, 0.005))
+
+
+def measure(threads: int, dx: float, sim_time: float) -> dict:
+    numba.set_num_threads(threads)
+    solver = make_solver(dx)
+    for _ in range(3):  # warm-up: compiles (or loads) the kernels
         solver.advance(solver.stable_dt())
         solver.wall_pressure()
+    for k in solver.timers:
+        solver.timers[k] = 0.0
     t_sim0, steps0 = solver.time, solver.n_steps
     t0 = time.perf_counter()
     while solver.time - t_sim0 < sim_time:
@@ -36,19 +49,40 @@ def measure(threads: int, dx: float, sim_time: float) -> dict:
     simulated = solver.time - t_sim0
     return {"threads": threads, "cells": solver.n_elements, "steps": steps, "wall_s": wall,
             "steps_per_sim_s": steps / simulated, "cell_steps_per_s": solver.n_elements * steps / wall,
-            "wall_s_per_0.1s": wall * 0.1 / simulated}
+            "wall_s_per_0.1s": wall * 0.1 / simulated,
+            "ms_per_step": {k: 1e3 * v / steps for k, v in solver.timers.items() if k != "setup"}}
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--dx", type=float, default=0.01)
     ap.add_argument("--sim-time", type=float, default=0.02)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
-    for threads in sorted({1, numba.config.NUMBA_NUM_THREADS}):
-        r = measure(threads, args.dx, args.sim_time)
-        print(f"VOF dx={args.dx:g}: {r['cells']} cells, {r['steps_per_sim_s']:.0f} steps per simulated s, "
-              f"{threads} thread(s): {r['cell_steps_per_s'] / 1e6:.1f} M cell-steps/s, first 0.1 s in "
-              f"{r['wall_s_per_0.1s']:.0f} s of wall time (measured over {args.sim_time:g} s simulated)")
+    thread_counts = sorted({1, numba.config.NUMBA_NUM_THREADS})
+    runs = {t: [] for t in thread_counts}
+    for _ in range(args.repeats):
+        for threads in thread_counts:
+            runs[threads].append(measure(threads, args.dx, args.sim_time))
+    results = []
+    for threads in thread_counts:
+        rs = sorted(runs[threads], key=lambda r: r["wall_s"])
+        r = dict(rs[0], median_wall_s_per_01s=rs[len(rs) // 2]["wall_s_per_0.1s"],
+                 median_ms_per_step=1e3 * rs[len(rs) // 2]["wall_s"] / rs[len(rs) // 2]["steps"])
+        results.append(r)
+        if not args.json:
+            split = ", ".join(f"{k} {v:.2f}" for k, v in r["ms_per_step"].items())
+            print(f"VOF dx={args.dx:g}: {r['cells']} cells, {r['steps_per_sim_s']:.0f} steps per simulated s, "
+                  f"{threads} thread(s): {1e3 * r['wall_s'] / r['steps']:.2f} ms/step best of {args.repeats} "
+                  f"(median {r['median_ms_per_step']:.2f}; best: {split} ms), "
+                  f"{r['cell_steps_per_s'] / 1e6:.1f} M cell-steps/s; first 0.1 s in "
+                  f"{r['wall_s_per_0.1s']:.0f} s of wall time (median {r['median_wall_s_per_01s']:.0f} s; "
+                  f"measured over {args.sim_time:g} s simulated)")
+    if len(results) == 2 and not args.json:
+        print(f"speed-up 1 -> {results[1]['threads']} threads: {results[0]['wall_s'] / results[1]['wall_s']:.2f}x")
+    if args.json:
+        print(json.dumps(results))
 
 
 if __name__ == "__main__":

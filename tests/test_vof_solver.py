@@ -365,6 +365,8 @@ def test_non_liquid_face_velocities_are_limited():
     gen = np.zeros((8, 8), dtype=np.int16)
     w[2, 2], code[2, 2] = 1.5, 2       # liquid
     w[6, 6], code[6, 6] = 1e10, 1      # ballistic spray, far from the liquid
-    vmax = VK.extrapolate(w, aper, code, 2, gen, 3.0)
+    rows = np.zeros((7, 2), dtype=np.int64)  # w as the u faces of a 7 x 8 grid, all visited
+    rows[:, 1] = 8
+    vmax = VK.extrapolate(w, w, aper, code, 2, gen, 3.0, rows, 0, np.zeros(8))
     assert w[2, 2] == 1.5
     assert abs(w[6, 6]) <= 1.5 + 3.0 and vmax <= 4.5

@@ -22,9 +22,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-_SER = dict(cache=True)
+_SER = dict(cache=True)  # helpers (inlined into the kernels) and the set-up geometry
+_PAR = dict(parallel=True, cache=True)  # the per-step kernels: prange over the first index i
 
 
 # --- exact geometry: polygon clipping ----------------------------------------------------------
@@ -256,9 +257,92 @@ def strip_liquid(F, vol, i, j, s, axis, high):
     return rect_area_below(ax, ay, alpha, s, 1.0)
 
 
-# --- one direction of the split liquid-mass transport ----------------------------------------
+# --- the active region: one range of j per row i ----------------------------------------------
+# Every per-step kernel visits, in each row i of cells, only the cells rows[i, 0] <= j < rows[i, 1]
+# (rows: int64 [nx, 2]; an empty row has rows[i, 0] >= rows[i, 1]) and their faces: the u faces
+# of row i are those of cells i - 1 and i (:func:`_u_range`), the v faces j = rows[i, 0] ..
+# rows[i, 1] (:func:`_v_range`).  The solver keeps two such regions: the liquid region (the
+# cells holding liquid grown by two cells in i and j, from :func:`volume_fraction`) and the
+# velocity region (grown by more, :func:`velocity_rows`); see VOFSolver.advance for the
+# invariant that makes the values outside them correct without visiting them.
 @njit(**_SER)
-def sweep(F, M, vol_c, vel, aper, vol, dt, dx, axis, fluxm, box):
+def _union(a0, a1, b0, b1):
+    """The smallest range holding the ranges [a0, a1) and [b0, b1) (either may be empty)."""
+    if a1 <= a0:
+        return b0, b1
+    if b1 <= b0:
+        return a0, a1
+    return min(a0, b0), max(a1, b1)
+
+
+@njit(**_SER)
+def _u_range(rows, i):
+    """The range of j of the u faces visited in face row i (0 <= i <= nx): those of the cells
+    i - 1 and i."""
+    nx = rows.shape[0]
+    a0, a1 = (rows[i - 1, 0], rows[i - 1, 1]) if i > 0 else (0, 0)
+    b0, b1 = (rows[i, 0], rows[i, 1]) if i < nx else (0, 0)
+    return _union(a0, a1, b0, b1)
+
+
+@njit(**_SER)
+def _v_range(rows, i):
+    """The range of j of the v faces visited in row i: the faces of its cells."""
+    if rows[i, 1] <= rows[i, 0]:
+        return 0, 0
+    return rows[i, 0], rows[i, 1] + 1
+
+
+@njit(**_SER)
+def _grown(ext, grow, i, ny):
+    """Row i of the region of the cells within ``grow`` cells (in i and in j) of those of
+    ``ext`` (int64 [nx, 2]: each row's first and last such j, inclusive; last < 0 for none)."""
+    nx = ext.shape[0]
+    lo, hi = ny, -1
+    for k in range(max(i - grow, 0), min(i + grow + 1, nx)):
+        if ext[k, 1] >= 0:
+            lo = min(lo, ext[k, 0])
+            hi = max(hi, ext[k, 1])
+    if hi < 0:
+        return 0, 0
+    return max(lo - grow, 0), min(hi + grow + 1, ny)
+
+
+@njit(**_SER)
+def velocity_rows(ext, grow, ny, prev, out):
+    """The velocity region of a step: ``out`` row i = the union of the cells within ``grow`` of
+    the liquid (``ext``, from :func:`volume_fraction`) and ``prev`` row i (the region of the
+    previous step), which then receives the new grown region.  Serial (a few microseconds).
+    Returns the number of cells in ``out``."""
+    nx = ext.shape[0]
+    n = 0
+    for i in range(nx):
+        lo, hi = _grown(ext, grow, i, ny)
+        a0, a1 = _union(lo, hi, prev[i, 0], prev[i, 1])
+        out[i, 0] = a0
+        out[i, 1] = a1
+        prev[i, 0] = lo
+        prev[i, 1] = hi
+        n += max(a1 - a0, 0)
+    return n
+
+
+@njit(**_SER)
+def _limited(fluxm, ratio, i, j, axis):
+    """The flux of face (i, j) scaled by its donor's ratio (see :func:`sweep`)."""
+    f = fluxm[i, j]
+    if f > 0.0:
+        r = ratio[i - 1, j] if axis == 0 else ratio[i, j - 1]
+    elif f < 0.0:
+        r = ratio[i, j]
+    else:
+        return f
+    return f * r if r != 1.0 else f
+
+
+# --- one direction of the split liquid-mass transport ----------------------------------------
+@njit(**_PAR)
+def sweep(F, M, vol_c, vel, aper, vol, dt, dx, axis, fluxm, rows, ratio):
     """One direction-split sweep of the liquid mass M, with geometric (PLIC) fluxes.
 
     The volume crossing a face in dt is the PLIC liquid area of the donor cell's strip swept by
@@ -270,17 +354,23 @@ def sweep(F, M, vol_c, vel, aper, vol, dt, dx, axis, fluxm, box):
     rho u A dt, i.e. the continuity equation of the acoustic liquid; at the free surface it is
     the geometric VOF flux of the liquid at p = 0 (rho = rho0).
 
-    Only the cells of ``box`` = (i0, i1, j0, j1) (all liquid, grown by two cells: see
-    :func:`volume_fraction`) and their faces are visited.
+    Only the cells of the liquid region ``rows`` (the liquid grown by two cells: see
+    :func:`volume_fraction`; a sweep moves liquid by at most one cell) and their faces are
+    visited.  Parallel over i in three passes, each writing only its own face or cell: the
+    unlimited face fluxes (into ``fluxm`` [nx+1, ny+1], work space; a face with a flux has a
+    donor holding liquid, so it is visited); each donor's limiting ratio
+    r = min(1, M / outflow) (into ``ratio`` [nx, ny], work space); then M from the limited
+    fluxes, a face's flux scaled by its donor's ratio (:func:`_limited`).  This is the same
+    arithmetic as limiting the fluxes in place cell after cell: a face is scaled only by its
+    donor, once, and a donor's ratio depends only on its own outflow faces, which no other
+    cell scales.
 
     Returns the mass that left through the domain edges (kg/m)."""
     nx, ny = F.shape
-    i0, i1, j0, j1 = box[0], box[1], box[2], box[3]
-    fi1 = i1 + 1 if axis == 0 else i1
-    fj1 = j1 if axis == 0 else j1 + 1
     nmax = nx if axis == 0 else ny
-    for i in range(i0, fi1):
-        for j in range(j0, fj1):
+    for i in prange(nx + 1 if axis == 0 else nx):
+        j0, j1 = _u_range(rows, i) if axis == 0 else _v_range(rows, i)
+        for j in range(j0, j1):
             un = vel[i, j]
             a = aper[i, j]
             fluxm[i, j] = 0.0
@@ -306,59 +396,65 @@ def sweep(F, M, vol_c, vel, aper, vol, dt, dx, axis, fluxm, box):
                 liq = strip_liquid(F, vol, di, dj, s, axis, un > 0.0) * a
             sgn = 1.0 if un > 0.0 else -1.0
             fluxm[i, j] = sgn * liq * M[di, dj] / cap
-    # Limit each donor's total outflow to its content.
-    for i in range(i0, i1):
-        for j in range(j0, j1):
+    # Limit each donor's total outflow to its content: the ratio its outflow faces take.
+    for i in prange(nx):
+        for j in range(rows[i, 0], rows[i, 1]):
             lo = fluxm[i, j]
             hi = fluxm[i + 1, j] if axis == 0 else fluxm[i, j + 1]
             out = max(-lo, 0.0) + max(hi, 0.0)
             have = M[i, j]
+            r = 1.0
             if out > have and out > 0.0:
                 r = max(have, 0.0) / out
-                if lo < 0.0:
-                    fluxm[i, j] *= r
-                if hi > 0.0:
-                    if axis == 0:
-                        fluxm[i + 1, j] *= r
-                    else:
-                        fluxm[i, j + 1] *= r
+            ratio[i, j] = r
+    # What leaves through the domain edges (serial: the sum in the order of the faces).
     lost = 0.0
     if axis == 0:
-        for j in range(j0, j1):
-            if i0 == 0:
-                lost += max(-fluxm[0, j], 0.0)
-            if i1 == nx:
-                lost += max(fluxm[nx, j], 0.0)
+        a0, a1 = _u_range(rows, 0)
+        b0, b1 = _u_range(rows, nx)
+        c0, c1 = _union(a0, a1, b0, b1)
+        for j in range(c0, c1):
+            if a0 <= j < a1:
+                lost += max(-_limited(fluxm, ratio, 0, j, axis), 0.0)
+            if b0 <= j < b1:
+                lost += max(_limited(fluxm, ratio, nx, j, axis), 0.0)
     else:
-        for i in range(i0, i1):
-            if j0 == 0:
-                lost += max(-fluxm[i, 0], 0.0)
-            if j1 == ny:
-                lost += max(fluxm[i, ny], 0.0)
-    for i in range(i0, i1):
-        for j in range(j0, j1):
+        for i in range(nx):
+            j0, j1 = _v_range(rows, i)
+            if j1 > j0 and j0 == 0:
+                lost += max(-_limited(fluxm, ratio, i, 0, axis), 0.0)
+            if j1 > j0 and j1 == ny + 1:
+                lost += max(_limited(fluxm, ratio, i, ny, axis), 0.0)
+    for i in prange(nx):
+        for j in range(rows[i, 0], rows[i, 1]):
+            lo = _limited(fluxm, ratio, i, j, axis)
             if axis == 0:
-                M[i, j] += fluxm[i, j] - fluxm[i + 1, j]
+                hi = _limited(fluxm, ratio, i + 1, j, axis)
             else:
-                M[i, j] += fluxm[i, j] - fluxm[i, j + 1]
-            if M[i, j] < 0.0:  # round-off of the limiter
-                M[i, j] = 0.0
+                hi = _limited(fluxm, ratio, i, j + 1, axis)
+            m = M[i, j] + (lo - hi)
+            M[i, j] = 0.0 if m < 0.0 else m  # round-off of the limiter (a NaN stays, to be reported)
     return lost
 
 
-@njit(**_SER)
-def volume_fraction(M, vol_c, dx, rho0, rho_min, held, F, box):
+@njit(**_PAR)
+def volume_fraction(M, vol_c, dx, rho0, rho_min, held, F, rows, ext):
     """F from the liquid mass.  Liquid at p = 0 has the density rho0, so a cell holding less than
     rho0 V is partly void, F = M / (rho0 V dx^2), and one holding more is full (F = 1) and
     compressed; a cell that holds its liquid under tension (``held``, see
-    :func:`equation_of_state`) stays full down to rho_min.  ``box`` receives (i0, i1, j0, j1),
-    the cells holding liquid grown by two cells (a sweep moves liquid by at most one cell),
-    clipped to the grid."""
+    :func:`equation_of_state`) stays full down to rho_min.
+
+    Only the cells of ``rows`` are visited: the caller's invariant is that outside them M = 0,
+    held = 0 and F = 0 (the region of the previous call, which a sweep does not leave).
+    ``ext`` [nx, 2] (int64) receives each row's first and last cell holding liquid (M != 0,
+    which counts a non-finite M, or held; last = -1 for none) and ``rows`` the liquid region:
+    those cells grown by two cells in i and j (:func:`_grown`), clipped to the grid.
+    Parallel over i."""
     nx, ny = F.shape
     area = dx * dx
-    i0, i1, j0, j1 = nx, -1, ny, -1
-    for i in range(nx):
-        for j in range(ny):
+    for i in prange(nx):
+        jlo, jhi = ny, -1
+        for j in range(rows[i, 0], rows[i, 1]):
             cap = vol_c[i, j] * area
             if cap > 0.0:
                 r = M[i, j] / cap
@@ -368,36 +464,35 @@ def volume_fraction(M, vol_c, dx, rho0, rho_min, held, F, box):
                     F[i, j] = r / rho0
             else:
                 F[i, j] = 0.0
-            if M[i, j] > 0.0:
-                i0 = min(i0, i)
-                i1 = max(i1, i)
-                j0 = min(j0, j)
-                j1 = max(j1, j)
-    if i1 < 0:
-        box[0], box[1], box[2], box[3] = 0, 0, 0, 0
-    else:
-        box[0], box[1] = max(i0 - 2, 0), min(i1 + 3, nx)
-        box[2], box[3] = max(j0 - 2, 0), min(j1 + 3, ny)
+            if M[i, j] != 0.0 or held[i, j] != 0:
+                jlo = min(jlo, j)
+                jhi = max(jhi, j)
+        ext[i, 0] = jlo
+        ext[i, 1] = jhi
+    for i in prange(nx):
+        lo, hi = _grown(ext, 2, i, ny)
+        rows[i, 0] = lo
+        rows[i, 1] = hi
 
 
 @njit(**_SER)
 def _interior(held, au, av, i, j):
     """True when every open face of cell (i, j) leads to a held (full) cell."""
     nx, ny = held.shape
-    if au[i, j] > 0.0 and (i == 0 or (held[i - 1, j] & 1) == 0):
+    if au[i, j] > 0.0 and (i == 0 or held[i - 1, j] == 0):
         return False
-    if au[i + 1, j] > 0.0 and (i == nx - 1 or (held[i + 1, j] & 1) == 0):
+    if au[i + 1, j] > 0.0 and (i == nx - 1 or held[i + 1, j] == 0):
         return False
-    if av[i, j] > 0.0 and (j == 0 or (held[i, j - 1] & 1) == 0):
+    if av[i, j] > 0.0 and (j == 0 or held[i, j - 1] == 0):
         return False
-    if av[i, j + 1] > 0.0 and (j == ny - 1 or (held[i, j + 1] & 1) == 0):
+    if av[i, j + 1] > 0.0 and (j == ny - 1 or held[i, j + 1] == 0):
         return False
     return True
 
 
 # --- equation of state ------------------------------------------------------------------------
-@njit(**_SER)
-def equation_of_state(F, M, vol_c, au, av, dx, rho0, c0, rho_min, held, rho, p):
+@njit(**_PAR)
+def equation_of_state(F, M, vol_c, au, av, dx, rho0, c0, rho_min, held, rho, p, rows, held_new, colerr, colbad):
     """Acoustic equation of state with a void at p = 0 and cavitation.
 
     A full cell holds liquid at rho = M / (V dx^2) and p = c0^2 (rho - rho0).  A cell is full
@@ -406,14 +501,19 @@ def equation_of_state(F, M, vol_c, au, av, dx, rho0, c0, rho_min, held, rho, p):
     c0^2 (rho0 - rho_min) (``vof.tension``) before it cavitates.  Any other cell is at the
     void's p = 0 with its liquid at rho0 and F = M / (rho0 V dx^2).  ``held`` is updated.
 
+    Only the cells of the liquid region ``rows`` (from :func:`volume_fraction`: it holds every
+    cell with liquid or held) are visited; outside it a cell is empty, not held, at p = 0 and
+    rho0, as this kernel left it when the cell was last visited.  Parallel over i: the new held
+    flags go to ``held_new`` (int8 work space) first, so that every cell's neighbour test reads
+    the old flags; the reductions go through the per-row arrays ``colerr`` (float) and
+    ``colbad`` (int64) [nx].
+
     Returns max |rho/rho0 - 1| over the full cells and the number of non-finite values."""
     nx, ny = F.shape
     area = dx * dx
     c2 = c0 * c0
-    err = 0.0
-    bad = 0
-    for i in range(nx):
-        for j in range(ny):
+    for i in prange(nx):
+        for j in range(rows[i, 0], rows[i, 1]):
             cap = vol_c[i, j] * area
             new = 0
             if cap > 0.0:
@@ -422,12 +522,14 @@ def equation_of_state(F, M, vol_c, au, av, dx, rho0, c0, rho_min, held, rho, p):
                     new = 1
                 elif held[i, j] == 1 and r >= rho_min and rho_min < rho0 and _interior(held, au, av, i, j):
                     new = 1
-            held[i, j] |= new << 1
-    for i in range(nx):
-        for j in range(ny):
+            held_new[i, j] = new
+    for i in prange(nx):
+        ce = 0.0
+        cb = 0
+        for j in range(rows[i, 0], rows[i, 1]):
             if not math.isfinite(M[i, j]):
-                bad += 1
-            h = held[i, j] >> 1
+                cb += 1
+            h = held_new[i, j]
             held[i, j] = h
             cap = vol_c[i, j] * area
             if h == 1:
@@ -436,26 +538,36 @@ def equation_of_state(F, M, vol_c, au, av, dx, rho0, c0, rho_min, held, rho, p):
                 rho[i, j] = r
                 p[i, j] = c2 * (r - rho0)
                 e = abs(r / rho0 - 1.0)
-                if not (e <= err):
-                    err = e if math.isfinite(e) else np.inf
+                if not (e <= ce):
+                    ce = e if math.isfinite(e) else np.inf
             else:
                 if cap > 0.0:
                     F[i, j] = min(M[i, j] / (rho0 * cap), 1.0)
                 rho[i, j] = rho0
                 p[i, j] = 0.0
+        colerr[i] = ce
+        colbad[i] = cb
+    err = 0.0
+    bad = 0
+    for i in range(nx):
+        bad += colbad[i]
+        if not (colerr[i] <= err):
+            err = colerr[i]
     return err, bad
 
 
-@njit(**_SER)
-def damped_pressure(p, F, u, v, au, av, vol_c, dx, rho0, c0, alpha, full, pd):
+@njit(**_PAR)
+def damped_pressure(p, F, u, v, au, av, vol_c, dx, rho0, c0, alpha, full, pd, rows):
     """Pressure with acoustic damping for the momentum equation: in full cells
     pd = p - alpha rho0 c0 dx div(u) (a bulk viscosity alpha c0 dx, the dissipation an upwind
     acoustic Riemann flux would add; zero in uniform compression, so it leaves a Joukowsky
-    plateau and hydrostatics untouched and only damps grid-scale acoustic noise)."""
+    plateau and hydrostatics untouched and only damps grid-scale acoustic noise).  Only the
+    cells of ``rows`` are visited (they must include every full cell: pd is read only there,
+    and is 0 elsewhere once visited)."""
     nx, ny = F.shape
     k = alpha * rho0 * c0
-    for i in range(nx):
-        for j in range(ny):
+    for i in prange(nx):
+        for j in range(rows[i, 0], rows[i, 1]):
             if F[i, j] >= full and vol_c[i, j] > 0.0:
                 div = (u[i + 1, j] * au[i + 1, j] - u[i, j] * au[i, j]
                        + v[i, j + 1] * av[i, j + 1] - v[i, j] * av[i, j]) / vol_c[i, j]
@@ -504,8 +616,8 @@ def _upwind2(m2, m1, c, p1, p2, vel):
     return d + _minmod(0.5 * (d - (p2 - p1)), 0.5 * ((c - m1) - d))
 
 
-@njit(**_SER)
-def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un, vn, code_u, code_v):
+@njit(**_PAR)
+def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un, vn, code_u, code_v, rows):
     """New face velocities (un, vn) from (u, v): pressure gradient over rho0 (acoustic
     approximation; a face with no open area carries no velocity), gravity on v, limited
     second-order upwind advection (:func:`_upwind2`) and laminar viscosity (solid neighbours
@@ -516,13 +628,19 @@ def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un,
     cells), 1 wet otherwise (ballistic:
     gravity and advection only; a face next to a code-2 face is overwritten by
     :func:`extrapolate`), 0 dry or closed.  Domain edges let
-    liquid out, never in."""
+    liquid out, never in.
+
+    Only the faces of the velocity region ``rows`` are computed (un, vn, code_u, code_v
+    elsewhere are left as they are): the caller passes a region that holds every face next to
+    a cell with F > feps and every face where u or v is not 0.  Parallel over i (each face
+    writes only itself)."""
     nx, ny = F.shape
     inv = 1.0 / dx
     nu_dx2 = nu / (dx * dx)
     # u faces
-    for i in range(nx + 1):
-        for j in range(ny):
+    for i in prange(nx + 1):
+        j0, j1 = _u_range(rows, i)
+        for j in range(j0, j1):
             code_u[i, j] = 0
             un[i, j] = 0.0
             if au[i, j] <= 0.0:
@@ -550,14 +668,18 @@ def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un,
             lap = (ul + ur + ud + uu - 4.0 * uc) * nu_dx2
             gp = _grad_p(p[i - 1, j], p[i, j], fl, fr, dx, full, theta_min) if liquid else 0.0
             un[i, j] = uc + dt * (-gp / rho0 - uc * dudx - vb * dudy + lap)
-    for j in range(ny):
+    j0, j1 = _u_range(rows, 0)
+    for j in range(j0, j1):
         if code_u[0, j] > 0:
             un[0, j] = min(un[1, j], 0.0) if nx > 1 else 0.0
+    j0, j1 = _u_range(rows, nx)
+    for j in range(j0, j1):
         if code_u[nx, j] > 0:
             un[nx, j] = max(un[nx - 1, j], 0.0) if nx > 1 else 0.0
     # v faces
-    for i in range(nx):
-        for j in range(ny + 1):
+    for i in prange(nx):
+        j0, j1 = _v_range(rows, i)
+        for j in range(j0, j1):
             code_v[i, j] = 0
             vn[i, j] = 0.0
             if av[i, j] <= 0.0:
@@ -586,10 +708,32 @@ def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un,
             gp = _grad_p(p[i, j - 1], p[i, j], fb, ft, dx, full, theta_min) if liquid else 0.0
             vn[i, j] = vc + dt * (-gp / rho0 - g - ub * dvdx - vc * dvdy + lap)
     for i in range(nx):
-        if code_v[i, 0] > 0:
+        j0, j1 = _v_range(rows, i)
+        if j1 > j0 and j0 == 0 and code_v[i, 0] > 0:
             vn[i, 0] = min(vn[i, 1], 0.0) if ny > 1 else 0.0
-        if code_v[i, ny] > 0:
+        if j1 > j0 and j1 == ny + 1 and code_v[i, ny] > 0:
             vn[i, ny] = max(vn[i, ny - 1], 0.0) if ny > 1 else 0.0
+
+
+@njit(**_SER)
+def _liquid_mean(w, code, i, j):
+    """Sum and count of the 4 same-component neighbours that are liquid faces (code 2)."""
+    n0, n1 = w.shape
+    s = 0.0
+    k = 0
+    if i > 0 and code[i - 1, j] == 2:
+        s += w[i - 1, j]
+        k += 1
+    if i < n0 - 1 and code[i + 1, j] == 2:
+        s += w[i + 1, j]
+        k += 1
+    if j > 0 and code[i, j - 1] == 2:
+        s += w[i, j - 1]
+        k += 1
+    if j < n1 - 1 and code[i, j + 1] == 2:
+        s += w[i, j + 1]
+        k += 1
+    return s, k
 
 
 @njit(**_SER)
@@ -613,52 +757,66 @@ def _neighbour_mean(w, gen, i, j, below):
     return s, k
 
 
-@njit(**_SER)
-def extrapolate(w, aper, code, n_pass, gen, v_extra):
+@njit(**_PAR)
+def extrapolate(wn, w, aper, code, n_pass, gen, v_extra, rows, axis, colmax):
     """Velocity extension from the liquid faces (code 2): in a first pass every open face next
     to a liquid face, ballistic or dry, takes the mean of its liquid neighbours (so that the
     free surface moves with the liquid beneath it, instead of falling freely); then
     ``n_pass`` passes fill dry open faces from any known neighbour, so that a face that becomes
     wet starts with the adjacent liquid's velocity.  Other dry faces get 0.  ``gen`` (int16,
-    the shape of w) is work space: the pass in which a face became known.  Only the bounding
-    box of the wet faces, grown by the number of passes, is visited after the first loop.
+    the shape of w) is work space: the pass in which a face became known.
     Faces that are not liquid (spray, ballistic or extended) are limited to the fastest liquid
     face plus ``v_extra`` (the free-fall speed over the domain height, sqrt(2 g H)): no
     ballistic motion can be faster, and in cells holding a vanishing amount of liquid the
     explicit update could otherwise grow without bound (seen: a void face at 1e10 m/s,
-    growing 12% a step, at v0 = 6 m/s, t = 0.29 s).  Returns max |w| over the faces."""
-    n0, n1 = w.shape
+    growing 12% a step, at v0 = 6 m/s, t = 0.29 s).  Returns max |w| over the faces.
+
+    The face values come from ``wn`` (the momentum update; it may be ``w`` itself) and go to
+    ``w``.  Only the faces of the velocity region ``rows`` are visited (``axis`` 0: w holds u
+    faces, 1: v faces): the caller's region holds every face with a code and the n_pass + 1
+    faces beyond them; outside it code must be 0, w 0 and gen unknown (1000), as this kernel
+    leaves every face it does not reach.
+
+    Parallel over i.  Each pass is a Jacobi sweep, so the order of the faces does not matter:
+    the first pass reads only liquid faces (code 2, values from wn), which it does not change,
+    and writes the others; pass p reads faces of generation < 3 + p (their gen and w) and
+    writes only faces of unknown generation, giving them 3 + p, so the generation test of a
+    neighbour that the pass may be changing gives the same answer before and after.  The
+    maxima go through the per-row array ``colmax`` [w.shape[0]] (max is exact in any order)."""
+    n0 = w.shape[0]
     unknown = 1000
-    i0, i1, j0, j1 = n0, -1, n1, -1
-    for i in range(n0):
-        for j in range(n1):
-            c = code[i, j]
-            if c == 0:
-                gen[i, j] = unknown
-                w[i, j] = 0.0
-            else:
-                gen[i, j] = 0 if c == 2 else 1
-                i0 = min(i0, i)
-                i1 = max(i1, i)
-                j0 = min(j0, j)
-                j1 = max(j1, j)
-    if i1 < 0:
-        return 0.0
-    grow = n_pass + 1
-    i0, i1 = max(i0 - grow, 0), min(i1 + grow + 1, n0)
-    j0, j1 = max(j0 - grow, 0), min(j1 + grow + 1, n1)
-    for i in range(i0, i1):
+    # The liquid faces keep their values; the first pass extends them to their neighbours.
+    for i in prange(n0):
+        m = 0.0
+        j0, j1 = _u_range(rows, i) if axis == 0 else _v_range(rows, i)
         for j in range(j0, j1):
-            if gen[i, j] == 0 or aper[i, j] <= 0.0:
+            c = code[i, j]
+            if c == 2:
+                gen[i, j] = 0
+                x = wn[i, j]
+                w[i, j] = x
+                if aper[i, j] > 0.0 and abs(x) > m:
+                    m = abs(x)
                 continue
-            s, k = _neighbour_mean(w, gen, i, j, 1)
-            if k > 0:
-                w[i, j] = s / k
-                if gen[i, j] == unknown:
-                    gen[i, j] = 2
+            x = wn[i, j] if c == 1 else 0.0
+            gg = 1 if c == 1 else unknown
+            if aper[i, j] > 0.0:
+                s, k = _liquid_mean(wn, code, i, j)
+                if k > 0:
+                    x = s / k
+                    if c == 0:
+                        gg = 2
+            w[i, j] = x
+            gen[i, j] = gg
+        colmax[i] = m
+    vliq = 0.0
+    for i in range(n0):
+        if colmax[i] > vliq:
+            vliq = colmax[i]
     for p in range(n_pass):
         level = 3 + p
-        for i in range(i0, i1):
+        for i in prange(n0):
+            j0, j1 = _u_range(rows, i) if axis == 0 else _v_range(rows, i)
             for j in range(j0, j1):
                 if gen[i, j] != unknown or aper[i, j] <= 0.0:
                     continue
@@ -666,22 +824,23 @@ def extrapolate(w, aper, code, n_pass, gen, v_extra):
                 if k > 0:
                     w[i, j] = s / k
                     gen[i, j] = level
-    vliq = 0.0
-    for i in range(i0, i1):
-        for j in range(j0, j1):
-            if gen[i, j] == 0 and aper[i, j] > 0.0 and abs(w[i, j]) > vliq:
-                vliq = abs(w[i, j])
     cap = vliq + v_extra
-    vmax = 0.0
-    for i in range(i0, i1):
+    for i in prange(n0):
+        m = 0.0
+        j0, j1 = _u_range(rows, i) if axis == 0 else _v_range(rows, i)
         for j in range(j0, j1):
             if gen[i, j] == unknown or aper[i, j] <= 0.0:
                 w[i, j] = 0.0
                 continue
             if gen[i, j] != 0:
                 w[i, j] = min(max(w[i, j], -cap), cap)
-            if abs(w[i, j]) > vmax:
-                vmax = abs(w[i, j])
+            if abs(w[i, j]) > m:
+                m = abs(w[i, j])
+        colmax[i] = m
+    vmax = 0.0
+    for i in range(n0):
+        if colmax[i] > vmax:
+            vmax = colmax[i]
     return vmax
 
 
@@ -732,11 +891,11 @@ def probe_pressure(px, py, nxs, nys, p, F, vol, x0, y0, dx, dist, rho0, g, dry_f
             out[k] = psum / wliq
 
 
-@njit(**_SER)
+@njit(**_PAR)
 def cell_velocity(u, v, uc, vc):
     """Cell-centred velocities (mean of the two faces)."""
     nx, ny = uc.shape
-    for i in range(nx):
+    for i in prange(nx):
         for j in range(ny):
             uc[i, j] = 0.5 * (u[i, j] + u[i + 1, j])
             vc[i, j] = 0.5 * (v[i, j] + v[i, j + 1])

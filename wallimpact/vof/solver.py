@@ -47,6 +47,21 @@ Model
 Wall pressure: at each probe point, the cells around the point 0.5 dx along the normal
 (bilinear weights; only open cells not behind the wall line), each liquid cell's pressure
 carried hydrostatically to the wall point; 0 where the stencil is dry.
+
+The step loop
+-------------
+Each step calls the Numba kernels of :mod:`wallimpact.vof.kernels`: damped pressure and
+momentum (face velocities and codes), velocity extension (u and v), two sweeps each followed
+by the volume fractions, the equation of state.  They visit only an active region around the
+liquid, one range of j per row i of cells (the liquid occupies a fraction of the domain: at
+dx = 0.01 m in the paper scene 20,000 of 76,540 cells at the start, 25,000 at t = 0.1 s, when
+its bounding box has grown to 63,000 by the jet up the wall); see :meth:`VOFSolver.advance` for
+the invariant that keeps everything outside the region correct.  Every kernel is
+``@njit(parallel=True)`` with ``prange`` over the rows i (threads: ``numba.set_num_threads``);
+none has a race (each loop writes only its own face or cell; the flux limiter and the
+held-flag update go through work arrays; reductions through per-row arrays reduced in
+order), so the results do not depend on the number of threads, and they are those of the
+serial full-grid loops they replaced, bit for bit.
 """
 
 from __future__ import annotations
@@ -54,6 +69,7 @@ from __future__ import annotations
 import math
 import time
 
+import numba
 import numpy as np
 
 from ..config import Config
@@ -66,6 +82,12 @@ THETA_MIN = 0.5  # smallest free-surface distance (in dx) used in the ghost-flui
 FEPS = 1e-8  # a cell with F above this wets its faces
 FULL = 1.0 - 1e-9  # a cell this full is liquid with its own pressure; others are at p = 0
 PROBE_DIST = 0.5  # probes interpolate at this many dx along the wall normal
+N_PASS = 2  # passes of the velocity extension into dry faces (kernels.extrapolate)
+VBOX_GROW = 2  # the velocity region: the liquid region (liquid + 2 cells) grown by this many cells
+# Below this many cells in the velocity region a step runs on one thread: each step starts some
+# 25 parallel loops, a few microseconds each on an idle machine, but up to a scheduler time
+# slice each when the other cores are busy (seen: 20x slower steps on a shared 2-core machine).
+MIN_PARALLEL_CELLS = 10_000
 
 
 class Grid:
@@ -172,9 +194,14 @@ class VOFSolver:
             p0[sel] = np.maximum(self.rho0 * self.g * (box.y1 - yc[sel]), 0.0)
         rho = np.where(self.F >= FULL, self.rho0 + p0 / (self.c0 * self.c0), self.rho0)
         self.M = rho * self.F * g.vol_c * self.dx * self.dx
-        self._box = np.zeros(4, dtype=np.int64)
+        # The liquid region: per row i of cells, the range of j of the cells with liquid (or held)
+        # grown by 2 cells (see kernels.volume_fraction); the first call visits the whole grid.
+        self._rows = np.zeros((nx, 2), dtype=np.int64)
+        self._rows[:, 1] = ny
+        self._ext = np.zeros((nx, 2), dtype=np.int64)
         self.held = (self.F >= FULL).astype(np.int8)
-        K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._box)
+        K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._rows,
+                          self._ext)
         self.u = np.zeros((nx + 1, ny))
         self.v = np.zeros((nx, ny + 1))
         for k, box in enumerate(scene.fluids):
@@ -193,9 +220,18 @@ class VOFSolver:
         self._vn = np.zeros_like(self.v)
         self._code_u = np.zeros(self.u.shape, dtype=np.int8)
         self._code_v = np.zeros(self.v.shape, dtype=np.int8)
-        self._gen_u = np.zeros(self.u.shape, dtype=np.int16)
-        self._gen_v = np.zeros(self.v.shape, dtype=np.int16)
+        self._gen_u = np.full(self.u.shape, 1000, dtype=np.int16)
+        self._gen_v = np.full(self.v.shape, 1000, dtype=np.int16)
         self._fluxm = np.zeros((nx + 1, ny + 1))
+        self._ratio = np.zeros(g.shape)
+        self._held_new = np.zeros(g.shape, dtype=np.int8)
+        self._colmax = np.zeros(nx + 1)
+        self._colerr = np.zeros(nx)
+        self._colbad = np.zeros(nx, dtype=np.int64)
+        # The velocity region of the previous step (see advance); the first step visits everything.
+        self._vrows_prev = np.zeros((nx, 2), dtype=np.int64)
+        self._vrows_prev[:, 1] = ny
+        self._vrows = np.zeros((nx, 2), dtype=np.int64)
         self._uc = np.zeros(g.shape)
         self._vc = np.zeros(g.shape)
         self._probe_out = np.zeros(len(probes))
@@ -203,10 +239,9 @@ class VOFSolver:
         self.escaped_mass = 0.0
         self.time = 0.0
         self.n_steps = 0
-        self.timers = {"setup": time.perf_counter() - t0, "momentum": 0.0, "advection": 0.0,
-                       "state": 0.0, "probes": 0.0}
-        self._err, bad = K.equation_of_state(self.F, self.M, g.vol_c, g.au, g.av, self.dx, self.rho0, self.c0,
-                                             self.rho_min, self.held, self.rho, self.p)
+        self.timers = {"setup": time.perf_counter() - t0, "momentum": 0.0, "extrapolation": 0.0,
+                       "advection": 0.0, "state": 0.0, "probes": 0.0}
+        self._err, bad = self._state()
         self._vmax = float(max(np.abs(self.u).max(initial=0.0), np.abs(self.v).max(initial=0.0)))
 
     # --- the solver interface --------------------------------------------------------------
@@ -221,33 +256,72 @@ class VOFSolver:
             dt = min(dt, 0.25 * self.dx * self.dx / self.nu)
         return dt
 
+    def _state(self):
+        g = self.grid
+        return K.equation_of_state(self.F, self.M, g.vol_c, g.au, g.av, self.dx, self.rho0, self.c0, self.rho_min,
+                                   self.held, self.rho, self.p, self._rows, self._held_new, self._colerr,
+                                   self._colbad)
+
     def advance(self, dt: float) -> None:
-        """One explicit step: momentum, then split VOF/mass transport, then the equation of state."""
+        """One explicit step: momentum, then split VOF/mass transport, then the equation of state.
+
+        Every kernel visits only a region around the liquid: per row i of cells one range of j
+        (kernels.velocity_rows).  The mass kernels (sweep, volume_fraction, equation_of_state)
+        visit the liquid region ``_rows``: the cells holding liquid (M != 0 or held) grown by 2
+        cells in i and j.  Outside it M = F = held = 0, p = 0 and rho = rho0, because a sweep
+        moves liquid by at most one cell and every cell that held liquid or was held is inside
+        the region of the next call, which resets it.
+
+        The velocity kernels (damped_pressure, momentum, extrapolate) visit the velocity region:
+        the union of this step's and the last step's liquid region grown by VBOX_GROW more
+        cells.  Invariant, at the start and end of every step: outside the last step's grown
+        region every face has u = v = 0, code 0 and an unknown extension generation, and pd is
+        0.  It holds because the faces with a code are those next to a cell with F > 0 and the
+        extension reaches N_PASS + 1 = 3 faces beyond them, all inside the grown region
+        (liquid + 4 cells); inside the visited region everything is recomputed (so a face that
+        leaves the region is zeroed once), and outside it nothing changes and nothing needs
+        to.  The momentum update goes to the scratch _un, _vn and extrapolate copies it to u, v
+        inside the region: a swap would leave values two steps old outside it."""
+        vrows = self._vrows
+        n_active = K.velocity_rows(self._ext, 2 + VBOX_GROW, self.grid.ny, self._vrows_prev, vrows)
+        threads = numba.get_num_threads()
+        if threads > 1 and n_active < MIN_PARALLEL_CELLS:
+            numba.set_num_threads(1)  # a small region: the thread pool's start-up costs more than it saves
+            try:
+                self._step(dt, vrows)
+            finally:
+                numba.set_num_threads(threads)
+        else:
+            self._step(dt, vrows)
+
+    def _step(self, dt: float, vrows) -> None:
         g = self.grid
         t0 = time.perf_counter()
         K.damped_pressure(self.p, self.F, self.u, self.v, g.au, g.av, g.vol_c, self.dx, self.rho0, self.c0,
-                          self.damping, FULL, self._pd)
+                          self.damping, FULL, self._pd, vrows)
         K.momentum(self.u, self.v, self._pd, self.F, g.au, g.av, dt, self.dx, self.rho0, self.g, self.nu,
-                   FULL, THETA_MIN, FEPS, self._un, self._vn, self._code_u, self._code_v)
-        self.u, self._un = self._un, self.u
-        self.v, self._vn = self._vn, self.v
-        vu = K.extrapolate(self.u, g.au, self._code_u, 2, self._gen_u, self._v_extra)
-        vv = K.extrapolate(self.v, g.av, self._code_v, 2, self._gen_v, self._v_extra)
-        self._vmax = max(vu, vv)
+                   FULL, THETA_MIN, FEPS, self._un, self._vn, self._code_u, self._code_v, vrows)
         t1 = time.perf_counter()
+        vu = K.extrapolate(self._un, self.u, g.au, self._code_u, N_PASS, self._gen_u, self._v_extra, vrows, 0,
+                           self._colmax)
+        vv = K.extrapolate(self._vn, self.v, g.av, self._code_v, N_PASS, self._gen_v, self._v_extra, vrows, 1,
+                           self._colmax)
+        self._vmax = max(vu, vv)
+        t2 = time.perf_counter()
         order = (0, 1) if self.n_steps % 2 == 0 else (1, 0)
         for axis in order:
             vel, aper = (self.u, g.au) if axis == 0 else (self.v, g.av)
             self.escaped_mass += K.sweep(self.F, self.M, g.vol_c, vel, aper, g.vol, dt, self.dx, axis,
-                                         self._fluxm, self._box)
-            K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._box)
-        t2 = time.perf_counter()
-        self._err, bad = K.equation_of_state(self.F, self.M, g.vol_c, g.au, g.av, self.dx, self.rho0, self.c0,
-                                             self.rho_min, self.held, self.rho, self.p)
+                                         self._fluxm, self._rows, self._ratio)
+            K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._rows,
+                              self._ext)
         t3 = time.perf_counter()
+        self._err, bad = self._state()
+        t4 = time.perf_counter()
         self.timers["momentum"] += t1 - t0
-        self.timers["advection"] += t2 - t1
-        self.timers["state"] += t3 - t2
+        self.timers["extrapolation"] += t2 - t1
+        self.timers["advection"] += t3 - t2
+        self.timers["state"] += t4 - t3
         self.time += dt
         self.n_steps += 1
         if bad or not math.isfinite(self._vmax):
