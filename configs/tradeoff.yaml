@@ -10,7 +10,7 @@
 #
 # Cost on this 2-core machine: about 50 minutes with --jobs 2 (README, "The study").
 # The paper's resolution (SPH d0 = 0.005 m, c0 = 1400 m/s) is out of its reach: one run of
-# 0.3 s is ~65,000 steps of 80,000 particles, 40 minutes at 2.2 M particle-steps/s.
+# 0.3 s is ~260,000 steps of 80,000 particles, about 2.4 h at 2.4 M particle-steps/s.
 name: tradeoff
 fidelity: fast
 scene:
@@ -19,6 +19,11 @@ scene:
   h0: 0.5
 run:
   t_end: 0.3
+  # At +45 deg, 6 m/s the VOF solver's trapped void (no air) implodes at ~0.055 s with closing
+  # jets of Mach ~0.4 at this c0; two meeting compress the liquid by up to 2 u/c0 ~ 0.8
+  # (measured 0.51-0.75 across the variations): the model, not a blow-up.  The guard is not
+  # part of a case's identity, so raising it reruns only the cases it stopped.
+  max_density_error: 0.9
 study:
   solvers: [sph, vof]
   scenes:

@@ -26,7 +26,7 @@ def test_report_reproduces_known_ratios_and_fits(tmp_path):
         _fake_case(tmp_path, solver, r.v0_m_s, r.angle_deg, 1.1 * r.max_pressure_pa, 11 * r.max_pressure_pa)
     # An incomplete file next to them must be ignored.
     (tmp_path / "cases" / "sph_v9_a+0.h5").write_bytes(b"not an hdf5 file")
-    summary = make_report(tmp_path, echo=lambda m: None)
+    summary = make_report(tmp_path, definition="quasi_static", echo=lambda m: None)
     assert summary["n_cases"] == 114
     for v0 in (2, 4, 6):
         e = summary["agreement"][f"v0={v0}"]

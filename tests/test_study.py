@@ -102,7 +102,7 @@ def test_stop_rule_fires_after_the_hold_and_never_on_a_steady_load():
 def test_run_stops_by_the_end_time_rule_and_says_so(tmp_path):
     # A short block (0.2 m at 2 m/s) is spent long before t_end = 1 s.
     cfg = C.resolve({"fidelity": "smoke", "scene": {"length": 0.2, "v0": 2.0},
-                     "run": {"t_end": 1.0, "stop_fraction": 0.2, "stop_hold": 0.05}})
+                     "run": {"t_end": 1.0, "stop_fraction": 0.2, "stop_hold": 0.1}})
     s = run_case(cfg, out_dir=tmp_path, progress=False)
     assert s["stopped_by"] == "end-time rule" and s["t_end_s"] < 0.9
     with h5py.File(s["output"]) as f:

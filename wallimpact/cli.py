@@ -122,7 +122,7 @@ def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads, fidelit
 @click.option("--executor", type=click.Choice(["local", "dask"]), default="local", show_default=True)
 @click.option("--scheduler", default=None, help="Dask scheduler address (with --executor dask).")
 @click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE", help="Override a key in every case.")
-@click.option("--definition", default="quasi_static", show_default=True,
+@click.option("--definition", default="quasi_static_scaled", show_default=True,
               type=click.Choice(list(DEFINITIONS)), help="Peak (sensor model) compared with the paper.")
 @click.option("--no-report", is_flag=True, help="Run the cases only; no Table 1 report.")
 @FIDELITY_OPTION
@@ -193,7 +193,7 @@ def study(config_file, out_dir, jobs, force, executor, scheduler, sets, no_repor
 
 @main.command()
 @click.argument("root", type=click.Path(file_okay=False, exists=True))
-@click.option("--definition", default="quasi_static", show_default=True,
+@click.option("--definition", default="quasi_static_scaled", show_default=True,
               type=click.Choice(list(DEFINITIONS)), help="Peak (sensor model) compared with the paper.")
 def report(root, definition):
     """Regenerate a sweep's (or a study's) tables and figures from its HDF5 files.

@@ -44,7 +44,7 @@ DEFINITIONS = {
     "footprint": ("footprint_peak_pa", f"max over time of the interval-mean pressure averaged over a "
                   f"{FOOTPRINT_M:g} m footprint of wall (a pressure cell of that size)"),
 }
-DEFAULT_DEFINITION = "quasi_static"
+DEFAULT_DEFINITION = "quasi_static_scaled"  # measured best against the paper (README, the sensor question)
 PAPER_SOLVER = {"sph": "SPH", "vof": "Flow3D"}  # the paper's method each of ours is the counterpart of
 
 LONG_COLUMNS = ["case", "solver", "angle_deg", "v0", "peak_pressure_pa", "peak_time_s", "peak_position_m",

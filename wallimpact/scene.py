@@ -195,6 +195,21 @@ def _build_wall_impact(config: Config) -> Scene:
                           "how far the rear collapse front (Ritter speed 2 sqrt(g h0) - v0) travels back "
                           "in run.t_end; water past it falls off the floor and leaves the domain"))
 
+    # The block is simulated whole: the study (results/tradeoff, README "Model only what a scene
+    # requires") found that a 2 m block changes the impulse over 0.3 s by a median 7-9% and
+    # the quasi-static peak by 3-4%, above the 1% a truncation may cost.
+    decisions.append(("block length simulated [m]", sc.length,
+                      "the whole block (scene.length): a 2 m block changed the 0.3 s impulse by a median 7-9% "
+                      "in the study (results/tradeoff), more than the 1% a truncation may cost"))
+    run = config.run
+    if run.stop_fraction > 0:
+        why = (f"run.t_end is the hard cap; the end-time rule stops earlier once the quasi-static force has "
+               f"stayed below {run.stop_fraction:g} of its maximum for {run.stop_hold:g} s")
+    else:
+        why = ("run.t_end; the end-time rule is off (run.stop_fraction = 0): replayed on the 114-case sweep "
+               "it saved 4-18% of the simulated time but cut late peaks by up to 29% in 2-5 cases")
+    decisions.append(("end time [s]", run.t_end, why))
+
     up = geo["up"]
     top = (up[0] * wall_height / up[1], wall_height)
     x_start = geo["x_rear"] - floor_behind

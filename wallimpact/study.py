@@ -349,6 +349,8 @@ def _plot_pareto(df: pd.DataFrame, solver: str, path: Path):
     import matplotlib.pyplot as plt
 
     g = df[(df.solver == solver) & df.complete]
+    # a ladder level that is the base run is shown once, as "base"
+    g = g[~((g.group == "refine") & g.case.isin(g[g.group == "base"].case))]
     if g.empty:
         return None
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.4))
