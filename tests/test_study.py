@@ -118,11 +118,10 @@ def test_fidelity_presets_sit_below_explicit_keys():
     paper = C.resolve({"fidelity": "fast"}, {"fidelity": "paper"})  # --fidelity over the file's
     assert (paper.sph.d0, paper.fluid.c0) == (0.005, 1400.0)
     # The preset's name is not part of the result's identity: its values are.
-    spelled = C.resolve({key.split(".")[0]: {key.split(".")[1]: v} for key, v in []})
     tree = {}
     for key, v in C.FIDELITY["fast"].items():
         tree.setdefault(key.split(".")[0], {})[key.split(".")[1]] = v
-    assert C.resolve(tree).hash() == fast.hash() and spelled.hash() != fast.hash()
+    assert C.resolve(tree).hash() == fast.hash() and C.resolve({}).hash() != fast.hash()
     with pytest.raises(C.ConfigError, match="^fidelity: 'best' is not allowed"):
         C.resolve({"fidelity": "best"})
 

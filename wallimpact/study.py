@@ -47,6 +47,7 @@ import pandas as pd
 
 from .config import SOLVERS, ConfigError, _set_dotted, resolve
 from .probes import StopRule, quasi_static_peak
+from .report import _atomic_csv
 from .sweep import Case, run_cases
 from .uncertainty import gci
 
@@ -428,9 +429,9 @@ def study_report(root: str | Path, echo=print) -> dict:
     if not (root / PLAN_FILE).exists():
         raise FileNotFoundError(f"{root}: no {PLAN_FILE} (run `wallimpact study CONFIG` first)")
     df = load_study(root)
-    _atomic_csv(df, root / "study.csv")
+    _atomic_csv(df, root / "study.csv", index=False)
     gt = gci_table(df)
-    _atomic_csv(gt, root / "gci.csv")
+    _atomic_csv(gt, root / "gci.csv", index=False)
     plots = []
     for solver in sorted(df.solver.unique()):
         for fn, name in ((_plot_pareto, "pareto"), (_plot_convergence, "convergence")):
@@ -441,7 +442,7 @@ def study_report(root: str | Path, echo=print) -> dict:
                 plots.append(str(p.name))
     files = sorted({root / "cases" / f"{c}.h5" for c in df[df.complete].case})
     etr = evaluate_end_time_rule(files)
-    _atomic_csv(etr, root / "end_time_rule.csv")
+    _atomic_csv(etr, root / "end_time_rule.csv", index=False)
     summary = {"n_rows": int(len(df)), "n_cases": int(df.case.nunique()),
                "n_complete": int(df[df.complete].case.nunique()), "plots": plots,
                "cost_s": float(df.drop_duplicates("case").wall_time_s.sum(skipna=True)),
@@ -476,12 +477,6 @@ def _rule_summary(etr: pd.DataFrame) -> list:
             entry[f"n_cases_changed_over_1pct_{q}"] = int((c > 0.01).sum())
         out.append(entry)
     return out
-
-
-def _atomic_csv(df: pd.DataFrame, path: Path):
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    df.to_csv(tmp, index=False)
-    os.replace(tmp, path)
 
 
 __all__ = ["expand_study", "run_study", "study_report", "load_study", "gci_table", "evaluate_end_time_rule"]
