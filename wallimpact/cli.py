@@ -45,6 +45,29 @@ def build_config(config_file, solver, angle, v0, sets, fidelity=None):
     return resolve(tree, overrides)
 
 
+def _run_batch(kind, runner, report, config_file, out_dir, jobs, force, executor, scheduler, sets, no_report,
+               fidelity):
+    """The body of ``sweep`` and ``study``: validate, run the cases (resumable), report, exit status."""
+    if jobs is not None and jobs < 1:
+        _fail(f"--jobs: {jobs} is not allowed; expected an integer >= 1", EXIT_BAD_INPUT)
+    try:
+        tree = load_yaml(config_file)
+        overrides = dict(parse_set(s) for s in sets)
+        if fidelity is not None:
+            overrides["fidelity"] = fidelity
+        status = runner(tree, out=out_dir, jobs=jobs, force=force, executor=executor, scheduler=scheduler,
+                        overrides=overrides, echo=lambda m: click.echo(m, err=True))
+    except ConfigError as exc:
+        _fail(str(exc), EXIT_BAD_INPUT)
+    except KeyboardInterrupt:
+        _fail("interrupted; complete cases are kept, run the same command again to resume", 130)
+    if status["n_complete"] and not no_report:
+        report(status["root"])
+    click.echo(f"{kind} {status['name']}: {status['n_complete']} of {status['n_cases']} cases complete, "
+               f"{status['n_failed']} failed; results in {status['root']}")
+    sys.exit(0 if status["n_failed"] == 0 else 1)
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="wallimpact")
 @click.option("-v", "--verbose", count=True, help="More log messages (-vv: debug).")
@@ -133,24 +156,8 @@ def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definiti
     """
     from .report import make_report
     from .sweep import run_sweep
-    if jobs is not None and jobs < 1:
-        _fail(f"--jobs: {jobs} is not allowed; expected an integer >= 1", EXIT_BAD_INPUT)
-    try:
-        tree = load_yaml(config_file)
-        overrides = dict(parse_set(s) for s in sets)
-        if fidelity is not None:
-            overrides["fidelity"] = fidelity
-        status = run_sweep(tree, out=out_dir, jobs=jobs, force=force, executor=executor, scheduler=scheduler,
-                           overrides=overrides, echo=lambda m: click.echo(m, err=True))
-    except ConfigError as exc:
-        _fail(str(exc), EXIT_BAD_INPUT)
-    except KeyboardInterrupt:
-        _fail("interrupted; complete cases are kept, run the same command again to resume", 130)
-    if status["n_complete"] and not no_report:
-        make_report(status["root"], definition=definition, echo=click.echo)
-    click.echo(f"sweep {status['name']}: {status['n_complete']} of {status['n_cases']} cases complete, "
-               f"{status['n_failed']} failed; results in {status['root']}")
-    sys.exit(0 if status["n_failed"] == 0 else 1)
+    _run_batch("sweep", run_sweep, lambda root: make_report(root, definition=definition, echo=click.echo),
+               config_file, out_dir, jobs, force, executor, scheduler, sets, no_report, fidelity)
 
 
 @main.command()
@@ -171,24 +178,8 @@ def study(config_file, out_dir, jobs, force, executor, scheduler, sets, no_repor
     Example:  wallimpact study configs/tradeoff.yaml --jobs 2
     """
     from .study import run_study, study_report
-    if jobs is not None and jobs < 1:
-        _fail(f"--jobs: {jobs} is not allowed; expected an integer >= 1", EXIT_BAD_INPUT)
-    try:
-        tree = load_yaml(config_file)
-        overrides = dict(parse_set(s) for s in sets)
-        if fidelity is not None:
-            overrides["fidelity"] = fidelity
-        status = run_study(tree, out=out_dir, jobs=jobs, force=force, executor=executor, scheduler=scheduler,
-                           overrides=overrides, echo=lambda m: click.echo(m, err=True))
-    except ConfigError as exc:
-        _fail(str(exc), EXIT_BAD_INPUT)
-    except KeyboardInterrupt:
-        _fail("interrupted; complete cases are kept, run the same command again to resume", 130)
-    if status["n_complete"] and not no_report:
-        study_report(status["root"], echo=click.echo)
-    click.echo(f"study {status['name']}: {status['n_complete']} of {status['n_cases']} cases complete, "
-               f"{status['n_failed']} failed; results in {status['root']}")
-    sys.exit(0 if status["n_failed"] == 0 else 1)
+    _run_batch("study", run_study, lambda root: study_report(root, echo=click.echo),
+               config_file, out_dir, jobs, force, executor, scheduler, sets, no_report, fidelity)
 
 
 @main.command()
