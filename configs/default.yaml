@@ -71,6 +71,14 @@ vof:
   cfl: 0.5
   # Acoustic damping: a bulk viscosity damping * c0 * dx on the velocity divergence of full cells (0: none; above 0.25 the explicit step is unstable at cfl = 0.5). Allowed: a number in [0, 0.25].
   damping: 0.1
+  # Time integration of the acoustic pressure: explicit (symplectic Euler, dt = cfl * dx / (c0 + max|u|)) or implicit (a theta-scheme, the new pressure from a Helmholtz solve, dt = min(acoustic_cfl * dx / (c0 + max|u|), cfl * dx / max|u|); vof.damping unused). Explicit is the more accurate at equal cost on the paper scene: README, 'Explicit or semi-implicit pressure'. Allowed: one of explicit, implicit.
+  pressure: explicit
+  # vof.pressure = implicit: acoustic Courant number c0 dt / dx of the step (the flow Courant number stays below vof.cfl). Measured on the paper scene with theta = 0.5: within 3-6% of the explicit peak force up to 2, +60% on the quasi-static force at 4, unstable at 8. Allowed: a number in (0, 100].
+  acoustic_cfl: 4.0
+  # vof.pressure = implicit: time weight of the new pressure and velocity in the acoustic step (0.5: Crank-Nicolson, second order and without acoustic damping; 1: backward Euler, first order, damping sound waves of period below ~2 pi dt). Allowed: a number in [0.5, 1].
+  theta: 0.5
+  # vof.pressure = implicit: relative residual of the conjugate-gradient pressure solve. Allowed: a number in [1e-14, 0.01].
+  solver_rtol: 1.0e-06
   # Largest tension (negative gauge pressure) the liquid holds inside the liquid before it cavitates into void at p = 0 (1e5: water under one atmosphere; 0: no tension). Free-surface cells never hold tension. [Pa] Allowed: a number in [0, 1e+09].
   tension: 100000.0
 

@@ -41,7 +41,9 @@ Model
   surface and continuous when F_v crosses 1/2.  Faces with no such neighbour are ballistic,
   except next to the liquid, where the velocity is extended from the liquid faces.
 * Symplectic Euler step: velocities from the pressure at t^n, then the mass transport with
-  the new velocities, then the equation of state.  dt = cfl dx / (c0 + max|u|) (and the
+  the new velocities, then the equation of state.  (``vof.pressure: implicit`` replaces the
+  pressure of the momentum update by a theta-weighted one from a Helmholtz solve, see
+  :mod:`wallimpact.vof.pressure`; everything else is the same.)  dt = cfl dx / (c0 + max|u|) (and the
   viscous limit dx^2/(4 nu)); the explicit acoustic update is stable for cfl <= 1/sqrt(2).
 
 Wall pressure: at each probe point, the cells around the point 0.5 dx along the normal
@@ -77,6 +79,7 @@ from ..errors import SimulationError
 from ..probes import ProbeSet
 from ..scene import Scene
 from . import kernels as K
+from .pressure import ImplicitPressure
 
 THETA_MIN = 0.5  # smallest free-surface distance (in dx) used in the ghost-fluid gradient
 FEPS = 1e-8  # a cell with F above this wets its faces
@@ -175,6 +178,9 @@ class VOFSolver:
         self.dx = config.vof.dx
         self.cfl = config.vof.cfl
         self.damping = config.vof.damping
+        self.implicit = config.vof.pressure == "implicit"
+        self.acoustic_cfl = config.vof.acoustic_cfl
+        self.theta = config.vof.theta
         self.rho_min = f.rho0 - config.vof.tension / (f.c0 * f.c0)
         self.dry_fraction = config.probes.dry_fraction
         self.max_density_error = config.run.max_density_error
@@ -235,12 +241,18 @@ class VOFSolver:
         self._uc = np.zeros(g.shape)
         self._vc = np.zeros(g.shape)
         self._probe_out = np.zeros(len(probes))
+        self._implicit = ImplicitPressure(g.shape, rtol=config.vof.solver_rtol) if self.implicit else None
+        if self.implicit:
+            self._u_old = np.zeros_like(self.u)
+            self._v_old = np.zeros_like(self.v)
+            self._ub = np.zeros_like(self.u)
+            self._vb = np.zeros_like(self.v)
         self.mass0 = float(math.fsum(self.M.ravel()))
         self.escaped_mass = 0.0
         self.time = 0.0
         self.n_steps = 0
-        self.timers = {"setup": time.perf_counter() - t0, "momentum": 0.0, "extrapolation": 0.0,
-                       "advection": 0.0, "state": 0.0, "probes": 0.0}
+        self.timers = {"setup": time.perf_counter() - t0, "momentum": 0.0, "pressure_solve": 0.0,
+                       "extrapolation": 0.0, "advection": 0.0, "state": 0.0, "probes": 0.0}
         self._err, bad = self._state()
         self._vmax = float(max(np.abs(self.u).max(initial=0.0), np.abs(self.v).max(initial=0.0)))
 
@@ -250,8 +262,14 @@ class VOFSolver:
         return int(self.grid.nx * self.grid.ny)
 
     def stable_dt(self) -> float:
-        """dt = cfl dx / (c0 + max|u|), and at most dx^2 / (4 nu)."""
-        dt = self.cfl * self.dx / (self.c0 + self._vmax)
+        """Explicit: dt = cfl dx / (c0 + max|u|); implicit: min(acoustic_cfl dx / (c0 + max|u|),
+        cfl dx / max|u|); both at most dx^2 / (4 nu)."""
+        if self.implicit:
+            dt = self.acoustic_cfl * self.dx / (self.c0 + self._vmax)
+            if self._vmax > 0.0:
+                dt = min(dt, self.cfl * self.dx / self._vmax)
+        else:
+            dt = self.cfl * self.dx / (self.c0 + self._vmax)
         if self.nu > 0:
             dt = min(dt, 0.25 * self.dx * self.dx / self.nu)
         return dt
@@ -297,20 +315,51 @@ class VOFSolver:
     def _step(self, dt: float, vrows) -> None:
         g = self.grid
         t0 = time.perf_counter()
-        K.damped_pressure(self.p, self.F, self.u, self.v, g.au, g.av, g.vol_c, self.dx, self.rho0, self.c0,
-                          self.damping, FULL, self._pd, vrows)
+        th = self.theta
+        if self._implicit is None:
+            K.damped_pressure(self.p, self.F, self.u, self.v, g.au, g.av, g.vol_c, self.dx, self.rho0, self.c0,
+                              self.damping, FULL, self._pd, vrows)
+        else:  # the explicit part (1 - theta) p^n of the theta-weighted pressure
+            np.multiply(self.p, 1.0 - th, out=self._pd)
+            self._u_old[...] = self.u
+            self._v_old[...] = self.v
         K.momentum(self.u, self.v, self._pd, self.F, g.au, g.av, dt, self.dx, self.rho0, self.g, self.nu,
                    FULL, THETA_MIN, FEPS, self._un, self._vn, self._code_u, self._code_v, vrows)
         t1 = time.perf_counter()
+        if self._implicit is not None:
+            try:
+                # The continuity equation's velocity: theta u^{n+1} + (1 - theta) u^n.
+                np.multiply(self._un, th, out=self._ub)
+                self._ub += (1.0 - th) * self.u
+                np.multiply(self._vn, th, out=self._vb)
+                self._vb += (1.0 - th) * self.v
+                self._implicit.solve(self.F, self.M, g.vol_c, g.au, g.av, self._un, self._vn, self._ub, self._vb,
+                                     self._code_u, self._code_v, self._rows, dt, self.dx, self.rho0, self.c0, th,
+                                     FULL, THETA_MIN)
+            except RuntimeError as exc:
+                raise SimulationError(self.time, self.n_steps, str(exc),
+                                      "reduce vof.acoustic_cfl or raise vof.solver_rtol") from None
+            t1b = time.perf_counter()
+            self.timers["pressure_solve"] += t1b - t1
+            self.timers["momentum"] -= t1b - t1  # counted below from t0 to t1
+            t1 = t1b
         vu = K.extrapolate(self._un, self.u, g.au, self._code_u, N_PASS, self._gen_u, self._v_extra, vrows, 0,
                            self._colmax)
         vv = K.extrapolate(self._vn, self.v, g.av, self._code_v, N_PASS, self._gen_v, self._v_extra, vrows, 1,
                            self._colmax)
         self._vmax = max(vu, vv)
         t2 = time.perf_counter()
+        if self._implicit is not None:  # transport with the continuity equation's velocity
+            np.multiply(self.u, th, out=self._ub)
+            self._ub += (1.0 - th) * self._u_old
+            np.multiply(self.v, th, out=self._vb)
+            self._vb += (1.0 - th) * self._v_old
+            tu, tv = self._ub, self._vb
+        else:
+            tu, tv = self.u, self.v
         order = (0, 1) if self.n_steps % 2 == 0 else (1, 0)
         for axis in order:
-            vel, aper = (self.u, g.au) if axis == 0 else (self.v, g.av)
+            vel, aper = (tu, g.au) if axis == 0 else (tv, g.av)
             self.escaped_mass += K.sweep(self.F, self.M, g.vol_c, vel, aper, g.vol, dt, self.dx, axis,
                                          self._fluxm, self._rows, self._ratio)
             K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._rows,
