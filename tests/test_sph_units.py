@@ -107,3 +107,31 @@ def test_particles_fill_block_and_walls_without_overlap(angle):
     # No two wall particles closer than 0.6 d0; the band is three layers deep everywhere along the walls.
     d, _ = cKDTree(w).query(w, k=2)
     assert d[:, 1].min() >= 0.6 * 0.02 - 1e-12
+
+
+def test_parallel_counting_sort_is_the_stable_sort_and_step_limits_are_exact():
+    """The chunked counting sort against numpy's stable argsort on 50,000 particles in 9,000
+    cells (several chunks), identical on 1 and 2 threads; the chunked step limits against the
+    brute-force maxima over the fluid particles."""
+    import numba
+
+    rng = np.random.default_rng(5)
+    n, ncells = 50_000, 9_000
+    cell = rng.integers(0, ncells, n)
+    ref = np.argsort(cell, kind="stable")
+    threads = numba.get_num_threads()
+    try:
+        for t in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+            numba.set_num_threads(t)
+            order, start = K.counting_sort(cell, ncells)
+            assert np.array_equal(order, ref)
+            assert np.array_equal(start, np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=ncells))]))
+    finally:
+        numba.set_num_threads(threads)
+    kind = np.where(rng.uniform(size=n) < 0.1, K.WALL, K.FLUID).astype(np.int8)
+    u, v, ax, ay, dl = (rng.normal(size=n) for _ in range(5))
+    logr = rng.normal(scale=0.01, size=n)
+    f = kind == K.FLUID
+    got = K.step_limits(kind, u, v, ax, ay, logr, dl)
+    want = (np.hypot(u, v)[f].max(), np.hypot(ax, ay)[f].max(), np.abs(np.expm1(logr[f])).max(), np.abs(dl[f]).max())
+    assert np.allclose(got, want, rtol=1e-14, atol=0)

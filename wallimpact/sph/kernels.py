@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -74,22 +75,49 @@ def assign_cells(x, y, kind, xmin, ymin, cell_size, ncx, ncy):
     return cell
 
 
-@njit(**_SER)
+@njit(parallel=True, cache=True)
 def counting_sort(cell, ncells):
     """Stable counting sort by cell: returns (order, start) with particles of cell c at
-    order[start[c]:start[c+1]]; ``ncells`` includes the sentinel cell."""
+    order[start[c]:start[c+1]]; ``ncells`` includes the sentinel cell.
+
+    Parallel in chunks of particles: a histogram per chunk, the offsets of every (cell, chunk)
+    pair (cell-major, so each cell's particles stay in their original order), then each chunk
+    scatters its own particles.  A stable sort's result is unique, so it does not depend on the
+    number of chunks or threads."""
     n = cell.shape[0]
-    start = np.zeros(ncells + 1, dtype=np.int64)
-    for i in range(n):
-        start[cell[i] + 1] += 1
-    for c in range(ncells):
-        start[c + 1] += start[c]
-    pos = start[:-1].copy()
+    nch = max(1, min(numba.get_num_threads(), n // 4096))
+    size = (n + nch - 1) // nch
+    counts = np.zeros((nch, ncells), dtype=np.int64)
+    for k in prange(nch):
+        for i in range(k * size, min((k + 1) * size, n)):
+            counts[k, cell[i]] += 1
+    # Offsets: cell-major, chunk-minor; the cells split into nch blocks scanned in parallel.
+    bsize = (ncells + nch - 1) // nch
+    btot = np.zeros(nch + 1, dtype=np.int64)
+    for b in prange(nch):
+        t = 0
+        for c in range(b * bsize, min((b + 1) * bsize, ncells)):
+            for k in range(nch):
+                t += counts[k, c]
+        btot[b + 1] = t
+    for b in range(nch):
+        btot[b + 1] += btot[b]
+    start = np.empty(ncells + 1, dtype=np.int64)
+    for b in prange(nch):
+        run = btot[b]
+        for c in range(b * bsize, min((b + 1) * bsize, ncells)):
+            start[c] = run
+            for k in range(nch):
+                m = counts[k, c]
+                counts[k, c] = run
+                run += m
+    start[ncells] = n
     order = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        c = cell[i]
-        order[pos[c]] = i
-        pos[c] += 1
+    for k in prange(nch):
+        for i in range(k * size, min((k + 1) * size, n)):
+            c = cell[i]
+            order[counts[k, c]] = i
+            counts[k, c] += 1
     return order, start
 
 
@@ -394,20 +422,38 @@ def correct(kind, dt, x0, y0, u0, v0, l0, ax, ay, dl, x, y, u, v, logr, xmin, ym
     return bad
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
 def step_limits(kind, u, v, ax, ay, logr, dlogr):
-    """(max |u|, max |a|, max |rho/rho0 - 1|, max |d log(rho)/dt|) over fluid particles."""
-    vmax2 = 0.0
-    amax2 = 0.0
-    emax = 0.0
-    dmax = 0.0
-    for i in range(u.shape[0]):
-        if kind[i] != FLUID:
-            continue
-        vmax2 = max(vmax2, u[i] * u[i] + v[i] * v[i])
-        amax2 = max(amax2, ax[i] * ax[i] + ay[i] * ay[i])
-        emax = max(emax, abs(math.expm1(logr[i])))
-        dmax = max(dmax, abs(dlogr[i]))
+    """(max |u|, max |a|, max |rho/rho0 - 1|, max |d log(rho)/dt|) over fluid particles.
+    Parallel in chunks; the maxima are exact in any order.  |rho/rho0 - 1| = |expm1(log rho)|
+    is monotone in log rho on each side of 0, so expm1 is taken of the extremes only."""
+    n = u.shape[0]
+    nch = max(1, min(numba.get_num_threads(), n // 4096))
+    size = (n + nch - 1) // nch
+    part = np.zeros((nch, 5))
+    for k in prange(nch):
+        vmax2 = 0.0
+        amax2 = 0.0
+        lmax = 0.0
+        lmin = 0.0
+        dmax = 0.0
+        for i in range(k * size, min((k + 1) * size, n)):
+            if kind[i] != FLUID:
+                continue
+            vmax2 = max(vmax2, u[i] * u[i] + v[i] * v[i])
+            amax2 = max(amax2, ax[i] * ax[i] + ay[i] * ay[i])
+            lmax = max(lmax, logr[i])
+            lmin = min(lmin, logr[i])
+            dmax = max(dmax, abs(dlogr[i]))
+        part[k, 0] = vmax2
+        part[k, 1] = amax2
+        part[k, 2] = lmax
+        part[k, 3] = lmin
+        part[k, 4] = dmax
+    vmax2 = part[:, 0].max()
+    amax2 = part[:, 1].max()
+    emax = max(math.expm1(part[:, 2].max()), -math.expm1(part[:, 3].min()))
+    dmax = part[:, 4].max()
     return math.sqrt(vmax2), math.sqrt(amax2), emax, dmax
 
 
