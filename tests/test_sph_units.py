@@ -123,7 +123,7 @@ def test_parallel_counting_sort_is_the_stable_sort_and_step_limits_are_exact():
     try:
         for t in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
             numba.set_num_threads(t)
-            order, start = K.counting_sort(cell, ncells)
+            order, start = K.counting_sort(cell, ncells, t)
             assert np.array_equal(order, ref)
             assert np.array_equal(start, np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=ncells))]))
     finally:
@@ -132,6 +132,6 @@ def test_parallel_counting_sort_is_the_stable_sort_and_step_limits_are_exact():
     u, v, ax, ay, dl = (rng.normal(size=n) for _ in range(5))
     logr = rng.normal(scale=0.01, size=n)
     f = kind == K.FLUID
-    got = K.step_limits(kind, u, v, ax, ay, logr, dl)
+    got = K.step_limits(kind, u, v, ax, ay, logr, dl, 2)
     want = (np.hypot(u, v)[f].max(), np.hypot(ax, ay)[f].max(), np.abs(np.expm1(logr[f])).max(), np.abs(dl[f]).max())
     assert np.allclose(got, want, rtol=1e-14, atol=0)

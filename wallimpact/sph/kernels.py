@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numba import njit, prange
 
@@ -76,16 +75,17 @@ def assign_cells(x, y, kind, xmin, ymin, cell_size, ncx, ncy):
 
 
 @njit(parallel=True, cache=True)
-def counting_sort(cell, ncells):
+def counting_sort(cell, ncells, threads=1):
     """Stable counting sort by cell: returns (order, start) with particles of cell c at
     order[start[c]:start[c+1]]; ``ncells`` includes the sentinel cell.
 
     Parallel in chunks of particles: a histogram per chunk, the offsets of every (cell, chunk)
     pair (cell-major, so each cell's particles stay in their original order), then each chunk
     scatters its own particles.  A stable sort's result is unique, so it does not depend on the
-    number of chunks or threads."""
+    number of chunks or threads (``threads``: the number of chunks to aim at, from the caller:
+    a kernel that asked numba for it could not be cached)."""
     n = cell.shape[0]
-    nch = max(1, min(numba.get_num_threads(), n // 4096))
+    nch = max(1, min(threads, n // 4096))
     size = (n + nch - 1) // nch
     counts = np.zeros((nch, ncells), dtype=np.int64)
     for k in prange(nch):
@@ -423,12 +423,13 @@ def correct(kind, dt, x0, y0, u0, v0, l0, ax, ay, dl, x, y, u, v, logr, xmin, ym
 
 
 @njit(parallel=True, cache=True)
-def step_limits(kind, u, v, ax, ay, logr, dlogr):
+def step_limits(kind, u, v, ax, ay, logr, dlogr, threads=1):
     """(max |u|, max |a|, max |rho/rho0 - 1|, max |d log(rho)/dt|) over fluid particles.
     Parallel in chunks; the maxima are exact in any order.  |rho/rho0 - 1| = |expm1(log rho)|
-    is monotone in log rho on each side of 0, so expm1 is taken of the extremes only."""
+    is monotone in log rho on each side of 0, so expm1 is taken of the extremes only.
+    ``threads``: the number of chunks to aim at (see :func:`counting_sort`)."""
     n = u.shape[0]
-    nch = max(1, min(numba.get_num_threads(), n // 4096))
+    nch = max(1, min(threads, n // 4096))
     size = (n + nch - 1) // nch
     part = np.zeros((nch, 5))
     for k in prange(nch):

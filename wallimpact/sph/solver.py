@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import time
 
+import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -282,7 +283,7 @@ class SPHSolver:
         st = self.state
         ox, oy = self.grid_origin
         cell = K.assign_cells(st[X], st[Y], self.kind, ox, oy, self.cell_size, self.ncx, self.ncy)
-        order, self.start = K.counting_sort(cell, self.ncx * self.ncy + 1)
+        order, self.start = K.counting_sort(cell, self.ncx * self.ncy + 1, numba.get_num_threads())
         K.permute_rows(st, order, self._buffer)
         self.state, self._buffer = self._buffer, self.state
         self.kind = K.permute_int(self.kind, order)
@@ -299,7 +300,8 @@ class SPHSolver:
         t1 = time.perf_counter()
         self._rates()
         self.timers["forces"] += time.perf_counter() - t1
-        self._limits = K.step_limits(self.kind, st[U], st[V], self.ax, self.ay, st[LOGR], self.dl)
+        self._limits = K.step_limits(self.kind, st[U], st[V], self.ax, self.ay, st[LOGR], self.dl,
+                                     numba.get_num_threads())
 
     def _rates(self) -> None:
         st = self.state
