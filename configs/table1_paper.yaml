@@ -1,6 +1,6 @@
 # The paper's study at the paper's resolution: SPH d0 = 0.005 m (80,000 particles), VOF
-# dx = 0.01 m, c0 = 1400 m/s (the paper preset).  114 cases; each SPH case costs ~2.4 h on
-# 2 cores (about 260,000 steps of 80,000 particles at 2.4 M particle-steps/s).
+# dx = 0.01 m, c0 = 1400 m/s (the paper preset).  114 cases; each SPH case costs 1.4-2.4 h
+# on 2 cores (about 260,000 steps of 80,000 particles at 2.4-4.2 M particle-steps/s).
 name: table1_paper
 scene:
   kind: wall_impact

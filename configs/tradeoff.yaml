@@ -4,13 +4,14 @@
 # runs), the paper's scene, t_end = 0.3 s.  Scenes: alpha = +45, 0, -45 deg at v0 = 2 and
 # 6 m/s.  Around the base, one choice at a time: the resolution ladder of each solver (three
 # levels: the Grid Convergence Index; the finest is each scene's reference), the sound speed
-# (60 m/s = 10 x the largest v0, 240 m/s = 40 x), the CFL number (half the default), the gap
-# and the block length (does a shorter block give the 4 m answer?), and the smoke preset.
+# (60 m/s = 10 x the largest v0, 240 m/s = 40 x, 1400 m/s: the paper's), the CFL number
+# (half the default), the gap and the block length (does a shorter block give the 4 m
+# answer?), and the smoke preset.
 # The end-time rule is replayed on every run's stored series (end_time_rule.csv).
 #
 # Cost on this 2-core machine: about 50 minutes with --jobs 2 (README, "The study").
 # The paper's resolution (SPH d0 = 0.005 m, c0 = 1400 m/s) is out of its reach: one run of
-# 0.3 s is ~260,000 steps of 80,000 particles, about 2.4 h at 2.4 M particle-steps/s.
+# 0.3 s is ~260,000 steps of 80,000 particles, 1.4-2.4 h at 2.4-4.2 M particle-steps/s.
 name: tradeoff
 fidelity: fast
 scene:
@@ -37,7 +38,7 @@ study:
     sph.d0: [0.04, 0.02, 0.01]
     vof.dx: [0.04, 0.02, 0.01]
   vary:
-    fluid.c0: [60, 240]
+    fluid.c0: [60, 240, 1400]
     sph.cfl: [0.125]
     vof.cfl: [0.25]
     scene.gap: [0.04]

@@ -95,3 +95,15 @@ def test_readme_config_reference_is_current():
     start, end = "<!-- config-reference:start -->\n", "<!-- config-reference:end -->"
     table = text.split(start, 1)[1].split(end, 1)[0]
     assert table == C.reference_markdown(), "regenerate with: make docs"
+
+
+def test_implicit_only_vof_keys_do_not_change_an_explicit_case_hash():
+    """With vof.pressure = explicit, the semi-implicit step's keys are unused: they stay out of
+    the case hash (so results stored before they existed remain valid), while switching to
+    implicit, or changing them under it, gives a new case."""
+    base = {"solver": "vof", "scene": {"angle_deg": 0.0, "v0": 2.0}}
+    h = C.resolve(base).hash()
+    assert C.resolve(base, {"vof.acoustic_cfl": 8.0, "vof.theta": 1.0, "vof.solver_rtol": 1e-3}).hash() == h
+    imp = C.resolve(base, {"vof.pressure": "implicit"}).hash()
+    assert imp != h
+    assert C.resolve(base, {"vof.pressure": "implicit", "vof.acoustic_cfl": 2.0}).hash() != imp

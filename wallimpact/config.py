@@ -206,6 +206,11 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
 }
 
 
+# VOF keys that only the semi-implicit pressure reads (with vof.pressure = explicit they are
+# left out of a case's hash, with vof.pressure itself).
+IMPLICIT_ONLY = ("pressure", "acoustic_cfl", "theta", "solver_rtol")
+
+
 def _section_dataclass_repr(section: str, values: dict) -> str:
     inner = ", ".join(f"{k}={v!r}" for k, v in values.items())
     return f"{section}({inner})"
@@ -274,6 +279,10 @@ class Config:
         for solver in SOLVERS:
             if solver != tree["solver"]:
                 tree.pop(solver, None)
+        vof = tree.get("vof")
+        if vof is not None and vof.get("pressure") == "explicit":
+            for key in IMPLICIT_ONLY:  # unused by the explicit step (results stored before it existed stay valid)
+                vof.pop(key, None)
         text = json.dumps(tree, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
