@@ -147,9 +147,10 @@ def select_cells(F, M, vol_c, au, av, un, vn, dt, dx, rho0, full, rows, state, i
 
 
 @njit(**_SER)
-def _surface_distance(fa, fb, theta_min):
+def _surface_distance(fb, theta_min):
     """Ghost-fluid distance (in dx) from the centre of a cell of the system (counted as full)
-    to the free surface toward a partly void neighbour of volume fraction fb."""
+    to the free surface toward a partly void neighbour of volume fraction fb (kernels._grad_p
+    with F = 1 on the system's side)."""
     return max(0.5 + fb, theta_min)
 
 
@@ -162,7 +163,7 @@ def _couple(a, kn, fn, theta_min, indices, data, slot):
         indices[slot] = kn
         data[slot] = -a
         return a
-    return a / _surface_distance(1.0, fn, theta_min)
+    return a / _surface_distance(fn, theta_min)
 
 
 @njit(**_PAR)
@@ -377,9 +378,9 @@ def _grad(pa, pb, ka, kb, fa, fb, dx, theta_min):
     if ka >= 0 and kb >= 0:
         return (pb - pa) / dx
     if ka >= 0:
-        return (0.0 - pa) / (_surface_distance(1.0, fb, theta_min) * dx)
+        return (0.0 - pa) / (_surface_distance(fb, theta_min) * dx)
     if kb >= 0:
-        return (pb - 0.0) / (_surface_distance(1.0, fa, theta_min) * dx)
+        return (pb - 0.0) / (_surface_distance(fa, theta_min) * dx)
     return 0.0
 
 
@@ -448,7 +449,6 @@ class ImplicitPressure:
         """Find P and correct (un, vn) in place (see the module docstring).  Raises RuntimeError
         when CG does not converge."""
         clear(self.state, rows)
-        start = self.pg  # the last step's pressure: the first round's start
         for _ in range(MAX_ROUNDS):
             n = select_cells(F, M, vol_c, au, av, ub, vb, dt, dx, rho0, full, rows, self.state, self.idx,
                              self.counts)
@@ -460,9 +460,9 @@ class ImplicitPressure:
             rhs = np.empty(n)
             diag = np.empty(n)
             x = np.empty(n)
-            assemble(F, M, vol_c, au, av, ub, vb, self.idx, rows, dt, dx, rho0, c0, theta, theta_min, start,
+            # warm start: the last solve's pressure (the last step's, then the last round's)
+            assemble(F, M, vol_c, au, av, ub, vb, self.idx, rows, dt, dx, rho0, c0, theta, theta_min, self.pg,
                      indices, data, rhs, diag, x)
-            start = self.pg
             it = pcg(indices, data, diag, rhs, x, self.rtol, self.maxiter)
             if it < 0:
                 raise RuntimeError(f"the pressure solve ({n} cells) did not converge in {self.maxiter} "
