@@ -432,7 +432,7 @@ def clear(a, rows):
 class ImplicitPressure:
     """Work arrays and the solve of the semi-implicit step, for one grid."""
 
-    def __init__(self, shape, rtol: float = 1e-8, maxiter: int = 5000):
+    def __init__(self, shape, rtol: float = 1e-6, maxiter: int = 5000):
         nx, ny = shape
         self.idx = np.full(shape, -1, dtype=np.int64)
         self.counts = np.zeros(nx + 1, dtype=np.int64)

@@ -93,6 +93,12 @@ VBOX_GROW = 2  # the velocity region: the liquid region (liquid + 2 cells) grown
 MIN_PARALLEL_CELLS = 10_000
 
 
+def _blend(out, a, b, theta):
+    """out = theta a + (1 - theta) b, in place (the theta-scheme's time-weighted velocity)."""
+    np.multiply(a, theta, out=out)
+    out += (1.0 - theta) * b
+
+
 class Grid:
     """The Cartesian grid and its cut-cell geometry."""
 
@@ -329,20 +335,15 @@ class VOFSolver:
         if self._implicit is not None:
             try:
                 # The continuity equation's velocity: theta u^{n+1} + (1 - theta) u^n.
-                np.multiply(self._un, th, out=self._ub)
-                self._ub += (1.0 - th) * self.u
-                np.multiply(self._vn, th, out=self._vb)
-                self._vb += (1.0 - th) * self.v
+                _blend(self._ub, self._un, self.u, th)
+                _blend(self._vb, self._vn, self.v, th)
                 self._implicit.solve(self.F, self.M, g.vol_c, g.au, g.av, self._un, self._vn, self._ub, self._vb,
                                      self._code_u, self._code_v, self._rows, dt, self.dx, self.rho0, self.c0, th,
                                      FULL, THETA_MIN)
             except RuntimeError as exc:
                 raise SimulationError(self.time, self.n_steps, str(exc),
                                       "reduce vof.acoustic_cfl or raise vof.solver_rtol") from None
-            t1b = time.perf_counter()
-            self.timers["pressure_solve"] += t1b - t1
-            self.timers["momentum"] -= t1b - t1  # counted below from t0 to t1
-            t1 = t1b
+        t1s = time.perf_counter()
         vu = K.extrapolate(self._un, self.u, g.au, self._code_u, N_PASS, self._gen_u, self._v_extra, vrows, 0,
                            self._colmax)
         vv = K.extrapolate(self._vn, self.v, g.av, self._code_v, N_PASS, self._gen_v, self._v_extra, vrows, 1,
@@ -350,10 +351,8 @@ class VOFSolver:
         self._vmax = max(vu, vv)
         t2 = time.perf_counter()
         if self._implicit is not None:  # transport with the continuity equation's velocity
-            np.multiply(self.u, th, out=self._ub)
-            self._ub += (1.0 - th) * self._u_old
-            np.multiply(self.v, th, out=self._vb)
-            self._vb += (1.0 - th) * self._v_old
+            _blend(self._ub, self.u, self._u_old, th)
+            _blend(self._vb, self.v, self._v_old, th)
             tu, tv = self._ub, self._vb
         else:
             tu, tv = self.u, self.v
@@ -368,7 +367,8 @@ class VOFSolver:
         self._err, bad = self._state()
         t4 = time.perf_counter()
         self.timers["momentum"] += t1 - t0
-        self.timers["extrapolation"] += t2 - t1
+        self.timers["pressure_solve"] += t1s - t1
+        self.timers["extrapolation"] += t2 - t1s
         self.timers["advection"] += t3 - t2
         self.timers["state"] += t4 - t3
         self.time += dt
