@@ -210,32 +210,26 @@ def _f_or(F, vol, i, j, fc):
 
 
 @njit(**_SER)
-def youngs_normal(F, vol, i, j):
-    """Youngs (1982) normal -grad F from the 3 x 3 block (points out of the liquid), normalised
-    so that |nx| + |ny| = 1; (0, 0) when the block is uniform.  A solid or outside neighbour
-    mirrors the cell (:func:`_f_or`).  Cells off the grid's edge take a direct path: the
-    same arithmetic, 3.6x faster than eight calls of the bounds-checking helper (measured
-    229 -> 64 ns a cell; the normals cost 93% of the mass transport)."""
-    nx, ny = F.shape
-    fc = F[i, j]
-    if 0 < i < nx - 1 and 0 < j < ny - 1:
-        f00 = F[i - 1, j - 1] if vol[i - 1, j - 1] > 0.0 else fc
-        f01 = F[i - 1, j] if vol[i - 1, j] > 0.0 else fc
-        f02 = F[i - 1, j + 1] if vol[i - 1, j + 1] > 0.0 else fc
-        f10 = F[i, j - 1] if vol[i, j - 1] > 0.0 else fc
-        f12 = F[i, j + 1] if vol[i, j + 1] > 0.0 else fc
-        f20 = F[i + 1, j - 1] if vol[i + 1, j - 1] > 0.0 else fc
-        f21 = F[i + 1, j] if vol[i + 1, j] > 0.0 else fc
-        f22 = F[i + 1, j + 1] if vol[i + 1, j + 1] > 0.0 else fc
-    else:
-        f00 = _f_or(F, vol, i - 1, j - 1, fc)
-        f01 = _f_or(F, vol, i - 1, j, fc)
-        f02 = _f_or(F, vol, i - 1, j + 1, fc)
-        f10 = _f_or(F, vol, i, j - 1, fc)
-        f12 = _f_or(F, vol, i, j + 1, fc)
-        f20 = _f_or(F, vol, i + 1, j - 1, fc)
-        f21 = _f_or(F, vol, i + 1, j, fc)
-        f22 = _f_or(F, vol, i + 1, j + 1, fc)
+def open_neighbours(vol):
+    """int8 [nx, ny]: 1 where all eight neighbours of the cell lie in the grid and are open
+    (vol > 0), the cells whose Youngs normal needs no mirroring (:func:`_normal_open`)."""
+    nx, ny = vol.shape
+    out = np.zeros((nx, ny), dtype=np.int8)
+    for i in range(1, nx - 1):
+        for j in range(1, ny - 1):
+            ok = 1
+            for a in range(i - 1, i + 2):
+                for b in range(j - 1, j + 2):
+                    if (a != i or b != j) and vol[a, b] <= 0.0:
+                        ok = 0
+            out[i, j] = ok
+    return out
+
+
+@njit(**_SER)
+def _normal_from(f00, f01, f02, f10, f12, f20, f21, f22):
+    """Youngs (1982) normal -grad F of a 3 x 3 block of F (the centre is not needed), pointing
+    out of the liquid, normalised so that |nx| + |ny| = 1; (0, 0) for a uniform block."""
     gx = (f22 + 2.0 * f21 + f20) - (f02 + 2.0 * f01 + f00)
     gy = (f22 + 2.0 * f12 + f02) - (f20 + 2.0 * f10 + f00)
     s = abs(gx) + abs(gy)
@@ -245,18 +239,39 @@ def youngs_normal(F, vol, i, j):
 
 
 @njit(**_SER)
-def strip_liquid(F, vol, i, j, s, axis, high):
-    """Liquid area (in units of dx^2) of the donor cell (i, j) in the strip of width s (in dx)
-    along its face on the high (``high``) or low side of ``axis`` (0: x, 1: y), from the PLIC
-    line of the cell's F and Youngs normal."""
-    f = F[i, j]
-    if f <= 0.0:
-        return 0.0
-    if f >= 1.0:
-        return s
-    if f < 1e-6 or f > 1.0 - 1e-6:
-        return f * s  # a trace of liquid (or of void): no geometry to reconstruct
-    mx, my = youngs_normal(F, vol, i, j)
+def _normal_open(F, i, j):
+    """Youngs' normal of a cell whose eight neighbours are all open and in the grid (``nbr``):
+    direct reads with unsigned indices (Numba wraps a negative signed index around, a compare
+    and a select per index that LLVM cannot drop here; mixing uint64 with int64 types as
+    float, hence every operand uint64)."""
+    one = np.uint64(1)
+    a = np.uint64(i)
+    b = np.uint64(j)
+    am = a - one
+    ap = a + one
+    bm = b - one
+    bp = b + one
+    return _normal_from(F[am, bm], F[am, b], F[am, bp], F[a, bm], F[a, bp], F[ap, bm], F[ap, b], F[ap, bp])
+
+
+@njit(**_SER)
+def _normal_mirrored(F, vol, i, j):
+    """Youngs' normal with each solid or outside neighbour mirroring the cell (:func:`_f_or`)."""
+    fc = F[i, j]
+    return _normal_from(_f_or(F, vol, i - 1, j - 1, fc), _f_or(F, vol, i - 1, j, fc),
+                        _f_or(F, vol, i - 1, j + 1, fc), _f_or(F, vol, i, j - 1, fc),
+                        _f_or(F, vol, i, j + 1, fc), _f_or(F, vol, i + 1, j - 1, fc),
+                        _f_or(F, vol, i + 1, j, fc), _f_or(F, vol, i + 1, j + 1, fc))
+
+
+@njit(**_SER)
+def strip_area(mx, my, f, s, axis, high):
+    """Liquid area (in units of dx^2) of a cell of volume fraction f, 0 < f < 1, with the PLIC
+    line of normal (mx, my), in the strip of width s (in dx) along its face on the high
+    (``high``) or low side of ``axis`` (0: x, 1: y).  Scalars only: a helper that takes
+    arrays and branches keeps Numba's reference counting of them on every call (measured:
+    60-80 ns a call against 8 for the same arithmetic inline), so the hot loop of
+    :func:`_face_fluxes` reads the arrays itself and calls this."""
     if mx == 0.0 and my == 0.0:
         return f * s
     if axis == 1:  # swap roles: the strip is along y
@@ -356,7 +371,7 @@ def _limited(fluxm, ratio, i, j, axis):
 
 # --- one direction of the split liquid-mass transport ----------------------------------------
 @njit(**_SER)
-def _face_fluxes(F, M, vol_c, vel, aper, vol, dt, dx, axis, fluxm, rows, i, nmax):
+def _face_fluxes(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, i, nmax):
     """The unlimited mass fluxes of the faces of row i (see :func:`sweep`) into ``fluxm``."""
     if axis == 0:
         j0, j1 = _u_range(rows, i)
@@ -382,16 +397,26 @@ def _face_fluxes(F, M, vol_c, vel, aper, vol, dt, dx, axis, fluxm, rows, i, nmax
         if cap <= 0.0 or M[di, dj] <= 0.0:
             continue
         s = min(abs(un) * dt / dx, 1.0)
-        if F[di, dj] >= 1.0:
-            liq = s * a  # full donor: the whole strip (inline fast path)
+        f = F[di, dj]
+        # The donor's PLIC strip: the array reads here, the geometry in strip_area (scalars).
+        # A solid or outside neighbour mirrors the donor in its Youngs normal; nbr marks the
+        # donors with none, which read their neighbours directly (the same arithmetic).
+        if f >= 1.0:
+            liq = s * a  # full donor: the whole strip
+        elif f < 1e-6 or f > 1.0 - 1e-6:
+            liq = f * s * a  # a trace of liquid (or of void): no geometry to reconstruct
         else:
-            liq = strip_liquid(F, vol, di, dj, s, axis, un > 0.0) * a
+            if nbr[di, dj]:
+                mx, my = _normal_open(F, di, dj)
+            else:
+                mx, my = _normal_mirrored(F, vol, di, dj)
+            liq = strip_area(mx, my, f, s, axis, un > 0.0) * a
         sgn = 1.0 if un > 0.0 else -1.0
         fluxm[i, j] = sgn * liq * M[di, dj] / cap
 
 
 @njit(**_PAR)
-def sweep(F, M, vol_c, vel, aper, vol, dt, dx, axis, fluxm, rows, ratio):
+def sweep(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, ratio):
     """One direction-split sweep of the liquid mass M, with geometric (PLIC) fluxes.
 
     The volume crossing a face in dt is the PLIC liquid area of the donor cell's strip swept by
@@ -421,7 +446,7 @@ def sweep(F, M, vol_c, vel, aper, vol, dt, dx, axis, fluxm, rows, ratio):
     # (A prange bound given as a conditional expression is silently not parallelised, and the
     # unsigned loop index mixed with signed integers types as float: hence the int64 index.)
     for i in prange(nx + 1 - ax):
-        _face_fluxes(F, M, vol_c, vel, aper, vol, dt, dx, ax, fluxm, rows, np.int64(i), nmax)
+        _face_fluxes(F, M, vol_c, vel, aper, vol, nbr, dt, dx, ax, fluxm, rows, np.int64(i), nmax)
     # Limit each donor's total outflow to its content: the ratio its outflow faces take.
     for i in prange(nx):
         for j in range(rows[i, 0], rows[i, 1]):
@@ -451,13 +476,34 @@ def sweep(F, M, vol_c, vel, aper, vol, dt, dx, axis, fluxm, rows, ratio):
                 lost += max(-_limited(fluxm, ratio, i, 0, axis), 0.0)
             if j1 > j0 and j1 == ny + 1:
                 lost += max(_limited(fluxm, ratio, i, ny, axis), 0.0)
+    # The update, _limited written out (a helper taking arrays costs Numba's reference counting
+    # on every call, see strip_area): a face's flux is scaled by its donor's ratio; r = 1 leaves
+    # it unchanged, so the product is taken always.
     for i in prange(nx):
         for j in range(rows[i, 0], rows[i, 1]):
-            lo = _limited(fluxm, ratio, i, j, axis)
+            rc = ratio[i, j]
             if axis == 0:
-                hi = _limited(fluxm, ratio, i + 1, j, axis)
+                lo = fluxm[i, j]
+                hi = fluxm[i + 1, j]
+                if lo > 0.0:
+                    lo *= ratio[i - 1, j]
+                elif lo < 0.0:
+                    lo *= rc
+                if hi > 0.0:
+                    hi *= rc
+                elif hi < 0.0:
+                    hi *= ratio[i + 1, j]
             else:
-                hi = _limited(fluxm, ratio, i, j + 1, axis)
+                lo = fluxm[i, j]
+                hi = fluxm[i, j + 1]
+                if lo > 0.0:
+                    lo *= ratio[i, j - 1]
+                elif lo < 0.0:
+                    lo *= rc
+                if hi > 0.0:
+                    hi *= rc
+                elif hi < 0.0:
+                    hi *= ratio[i, j + 1]
             m = M[i, j] + (lo - hi)
             M[i, j] = 0.0 if m < 0.0 else m  # round-off of the limiter (a NaN stays, to be reported)
     return lost
@@ -663,37 +709,43 @@ def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un,
     nx, ny = F.shape
     inv = 1.0 / dx
     nu_dx2 = nu / (dx * dx)
-    # u faces
+    # u faces.  Every array is read with unsigned indices (iu, ju; Numba wraps a negative
+    # signed index around, a compare and a select per read), each read guarded by the test of
+    # the signed index that keeps it inside the array, as before.
+    one = np.uint64(1)
+    two = np.uint64(2)
     for i in prange(nx + 1):
         j0, j1 = _u_range(rows, i)
+        iu = np.uint64(i)
         for j in range(j0, j1):
-            code_u[i, j] = 0
-            un[i, j] = 0.0
-            if au[i, j] <= 0.0:
+            ju = np.uint64(j)
+            code_u[iu, ju] = 0
+            un[iu, ju] = 0.0
+            if au[iu, ju] <= 0.0:
                 continue
-            fl = F[i - 1, j] if i > 0 else 0.0
-            fr = F[i, j] if i < nx else 0.0
+            fl = F[iu - one, ju] if i > 0 else 0.0
+            fr = F[iu, ju] if i < nx else 0.0
             if fl <= feps and fr <= feps:
                 continue
             liquid = (fl >= 0.5 and fr >= 0.5) or fl >= full or fr >= full
-            code_u[i, j] = 2 if liquid else 1
+            code_u[iu, ju] = 2 if liquid else 1
             if i == 0 or i == nx:
                 continue  # set below from the inner face
-            uc = u[i, j]
-            vb = 0.25 * (v[i - 1, j] + v[i, j] + v[i - 1, j + 1] + v[i, j + 1])
-            ul = u[i - 1, j]
-            ur = u[i + 1, j]
-            ud = u[i, j - 1] if j > 0 else uc
-            uu = u[i, j + 1] if j < ny - 1 else uc
-            ull = u[i - 2, j] if i > 1 else ul
-            urr = u[i + 2, j] if i < nx - 1 else ur
-            udd = u[i, j - 2] if j > 1 else ud
-            uuu = u[i, j + 2] if j < ny - 2 else uu
+            uc = u[iu, ju]
+            vb = 0.25 * (v[iu - one, ju] + v[iu, ju] + v[iu - one, ju + one] + v[iu, ju + one])
+            ul = u[iu - one, ju]
+            ur = u[iu + one, ju]
+            ud = u[iu, ju - one] if j > 0 else uc
+            uu = u[iu, ju + one] if j < ny - 1 else uc
+            ull = u[iu - two, ju] if i > 1 else ul
+            urr = u[iu + two, ju] if i < nx - 1 else ur
+            udd = u[iu, ju - two] if j > 1 else ud
+            uuu = u[iu, ju + two] if j < ny - 2 else uu
             dudx = _upwind2(ull, ul, uc, ur, urr, uc) * inv
             dudy = _upwind2(udd, ud, uc, uu, uuu, vb) * inv
             lap = (ul + ur + ud + uu - 4.0 * uc) * nu_dx2
-            gp = _grad_p(p[i - 1, j], p[i, j], fl, fr, dx, full, theta_min) if liquid else 0.0
-            un[i, j] = uc + dt * (-gp / rho0 - uc * dudx - vb * dudy + lap)
+            gp = _grad_p(p[iu - one, ju], p[iu, ju], fl, fr, dx, full, theta_min) if liquid else 0.0
+            un[iu, ju] = uc + dt * (-gp / rho0 - uc * dudx - vb * dudy + lap)
     j0, j1 = _u_range(rows, 0)
     for j in range(j0, j1):
         if code_u[0, j] > 0:
@@ -702,85 +754,45 @@ def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un,
     for j in range(j0, j1):
         if code_u[nx, j] > 0:
             un[nx, j] = max(un[nx - 1, j], 0.0) if nx > 1 else 0.0
-    # v faces
+    # v faces (unsigned reads, as above)
     for i in prange(nx):
         j0, j1 = _v_range(rows, i)
+        iu = np.uint64(i)
         for j in range(j0, j1):
-            code_v[i, j] = 0
-            vn[i, j] = 0.0
-            if av[i, j] <= 0.0:
+            ju = np.uint64(j)
+            code_v[iu, ju] = 0
+            vn[iu, ju] = 0.0
+            if av[iu, ju] <= 0.0:
                 continue
-            fb = F[i, j - 1] if j > 0 else 0.0
-            ft = F[i, j] if j < ny else 0.0
+            fb = F[iu, ju - one] if j > 0 else 0.0
+            ft = F[iu, ju] if j < ny else 0.0
             if fb <= feps and ft <= feps:
                 continue
             liquid = (fb >= 0.5 and ft >= 0.5) or fb >= full or ft >= full
-            code_v[i, j] = 2 if liquid else 1
+            code_v[iu, ju] = 2 if liquid else 1
             if j == 0 or j == ny:
                 continue
-            vc = v[i, j]
-            ub = 0.25 * (u[i, j - 1] + u[i + 1, j - 1] + u[i, j] + u[i + 1, j])
-            vd = v[i, j - 1]
-            vu = v[i, j + 1]
-            vl = v[i - 1, j] if i > 0 else vc
-            vr = v[i + 1, j] if i < nx - 1 else vc
-            vdd = v[i, j - 2] if j > 1 else vd
-            vuu = v[i, j + 2] if j < ny - 1 else vu
-            vll = v[i - 2, j] if i > 1 else vl
-            vrr = v[i + 2, j] if i < nx - 2 else vr
+            vc = v[iu, ju]
+            ub = 0.25 * (u[iu, ju - one] + u[iu + one, ju - one] + u[iu, ju] + u[iu + one, ju])
+            vd = v[iu, ju - one]
+            vu = v[iu, ju + one]
+            vl = v[iu - one, ju] if i > 0 else vc
+            vr = v[iu + one, ju] if i < nx - 1 else vc
+            vdd = v[iu, ju - two] if j > 1 else vd
+            vuu = v[iu, ju + two] if j < ny - 1 else vu
+            vll = v[iu - two, ju] if i > 1 else vl
+            vrr = v[iu + two, ju] if i < nx - 2 else vr
             dvdy = _upwind2(vdd, vd, vc, vu, vuu, vc) * inv
             dvdx = _upwind2(vll, vl, vc, vr, vrr, ub) * inv
             lap = (vl + vr + vd + vu - 4.0 * vc) * nu_dx2
-            gp = _grad_p(p[i, j - 1], p[i, j], fb, ft, dx, full, theta_min) if liquid else 0.0
-            vn[i, j] = vc + dt * (-gp / rho0 - g - ub * dvdx - vc * dvdy + lap)
+            gp = _grad_p(p[iu, ju - one], p[iu, ju], fb, ft, dx, full, theta_min) if liquid else 0.0
+            vn[iu, ju] = vc + dt * (-gp / rho0 - g - ub * dvdx - vc * dvdy + lap)
     for i in range(nx):
         j0, j1 = _v_range(rows, i)
         if j1 > j0 and j0 == 0 and code_v[i, 0] > 0:
             vn[i, 0] = min(vn[i, 1], 0.0) if ny > 1 else 0.0
         if j1 > j0 and j1 == ny + 1 and code_v[i, ny] > 0:
             vn[i, ny] = max(vn[i, ny - 1], 0.0) if ny > 1 else 0.0
-
-
-@njit(**_SER)
-def _liquid_mean(w, code, i, j):
-    """Sum and count of the 4 same-component neighbours that are liquid faces (code 2)."""
-    n0, n1 = w.shape
-    s = 0.0
-    k = 0
-    if i > 0 and code[i - 1, j] == 2:
-        s += w[i - 1, j]
-        k += 1
-    if i < n0 - 1 and code[i + 1, j] == 2:
-        s += w[i + 1, j]
-        k += 1
-    if j > 0 and code[i, j - 1] == 2:
-        s += w[i, j - 1]
-        k += 1
-    if j < n1 - 1 and code[i, j + 1] == 2:
-        s += w[i, j + 1]
-        k += 1
-    return s, k
-
-
-@njit(**_SER)
-def _neighbour_mean(w, gen, i, j, below):
-    """Sum and count of the 4 same-component neighbours whose generation is below ``below``."""
-    n0, n1 = w.shape
-    s = 0.0
-    k = 0
-    if i > 0 and gen[i - 1, j] < below:
-        s += w[i - 1, j]
-        k += 1
-    if i < n0 - 1 and gen[i + 1, j] < below:
-        s += w[i + 1, j]
-        k += 1
-    if j > 0 and gen[i, j - 1] < below:
-        s += w[i, j - 1]
-        k += 1
-    if j < n1 - 1 and gen[i, j + 1] < below:
-        s += w[i, j + 1]
-        k += 1
-    return s, k
 
 
 @njit(**_PAR)
@@ -809,7 +821,7 @@ def extrapolate(wn, w, aper, code, n_pass, gen, v_extra, rows, axis, colmax):
     writes only faces of unknown generation, giving them 3 + p, so the generation test of a
     neighbour that the pass may be changing gives the same answer before and after.  The
     maxima go through the per-row array ``colmax`` [w.shape[0]] (max is exact in any order)."""
-    n0 = w.shape[0]
+    n0, n1 = w.shape
     unknown = 1000
     # The liquid faces keep their values; the first pass extends them to their neighbours.
     for i in prange(n0):
@@ -827,7 +839,22 @@ def extrapolate(wn, w, aper, code, n_pass, gen, v_extra, rows, axis, colmax):
             x = wn[i, j] if c == 1 else 0.0
             gg = 1 if c == 1 else unknown
             if aper[i, j] > 0.0:
-                s, k = _liquid_mean(wn, code, i, j)
+                # the mean of the liquid (code 2) neighbours, written out here: a helper taking
+                # arrays costs Numba's reference counting on every call (see strip_area)
+                s = 0.0
+                k = 0
+                if i > 0 and code[i - 1, j] == 2:
+                    s += wn[i - 1, j]
+                    k += 1
+                if i < n0 - 1 and code[i + 1, j] == 2:
+                    s += wn[i + 1, j]
+                    k += 1
+                if j > 0 and code[i, j - 1] == 2:
+                    s += wn[i, j - 1]
+                    k += 1
+                if j < n1 - 1 and code[i, j + 1] == 2:
+                    s += wn[i, j + 1]
+                    k += 1
                 if k > 0:
                     x = s / k
                     if c == 0:
@@ -846,7 +873,20 @@ def extrapolate(wn, w, aper, code, n_pass, gen, v_extra, rows, axis, colmax):
             for j in range(j0, j1):
                 if gen[i, j] != unknown or aper[i, j] <= 0.0:
                     continue
-                s, k = _neighbour_mean(w, gen, i, j, level)
+                s = 0.0  # the mean of the neighbours known before this pass
+                k = 0
+                if i > 0 and gen[i - 1, j] < level:
+                    s += w[i - 1, j]
+                    k += 1
+                if i < n0 - 1 and gen[i + 1, j] < level:
+                    s += w[i + 1, j]
+                    k += 1
+                if j > 0 and gen[i, j - 1] < level:
+                    s += w[i, j - 1]
+                    k += 1
+                if j < n1 - 1 and gen[i, j + 1] < level:
+                    s += w[i, j + 1]
+                    k += 1
                 if k > 0:
                     w[i, j] = s / k
                     gen[i, j] = level

@@ -122,6 +122,7 @@ class Grid:
         self.av[:, 1:][closed] = 0.0
         faces = self.au[:-1] + self.au[1:] + self.av[:, :-1] + self.av[:, 1:]
         self.vol_c = np.where(closed, 0.0, np.maximum(self.vol, 0.25 * faces))
+        self.nbr = K.open_neighbours(self.vol)  # cells with no solid or outside neighbour
 
     @property
     def shape(self):
@@ -359,7 +360,7 @@ class VOFSolver:
         order = (0, 1) if self.n_steps % 2 == 0 else (1, 0)
         for axis in order:
             vel, aper = (tu, g.au) if axis == 0 else (tv, g.av)
-            self.escaped_mass += K.sweep(self.F, self.M, g.vol_c, vel, aper, g.vol, dt, self.dx, axis,
+            self.escaped_mass += K.sweep(self.F, self.M, g.vol_c, vel, aper, g.vol, g.nbr, dt, self.dx, axis,
                                          self._fluxm, self._rows, self._ratio)
             K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._rows,
                               self._ext)
