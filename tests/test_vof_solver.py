@@ -4,6 +4,7 @@ coarse grids (a few seconds each after compilation), and the run-loop integratio
 import math
 
 import h5py
+import numba
 import numpy as np
 import pytest
 
@@ -367,6 +368,60 @@ def test_non_liquid_face_velocities_are_limited():
     w[6, 6], code[6, 6] = 1e10, 1      # ballistic spray, far from the liquid
     rows = np.zeros((7, 2), dtype=np.int64)  # w as the u faces of a 7 x 8 grid, all visited
     rows[:, 1] = 8
-    vmax = VK.extrapolate(w, w, aper, code, 2, gen, 3.0, rows, 0, np.zeros(8))
+    vmax = VK.extrapolate(w, w, aper, code, 2, gen, 3.0, rows, 0, np.zeros(8), np.array([0, 7], dtype=np.int64))
     assert w[2, 2] == 1.5
     assert abs(w[6, 6]) <= 1.5 + 3.0 and vmax <= 4.5
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 8])
+def test_balanced_split_covers_the_rows_with_equal_work(k):
+    """The blocks of rows the kernels give the threads are contiguous, cover every row once and
+    differ in work by at most one row's work (a row's cells + 4) from an equal share."""
+    from wallimpact.vof import kernels as VK
+
+    rng = np.random.default_rng(k)
+    nx = 200
+    rows = np.zeros((nx, 2), dtype=np.int64)
+    rows[:, 0] = rng.integers(0, 50, nx)
+    rows[:, 1] = rows[:, 0] + rng.integers(-5, 120, nx)  # some rows empty
+    rows[40:70, 1] = rows[40:70, 0] + 400                # a heavy band, as near the wall
+    out = np.zeros(k + 1, dtype=np.int64)
+    VK.balanced_split(rows, out)
+    assert out[0] == 0 and out[-1] == nx and np.all(np.diff(out) >= 0)
+    work = np.maximum(rows[:, 1] - rows[:, 0], 0) + 4
+    shares = np.array([work[a:b].sum() for a, b in zip(out[:-1], out[1:])])
+    assert shares.sum() == work.sum()
+    assert np.all(np.abs(shares - work.sum() / k) <= work.max())
+
+
+def test_results_do_not_depend_on_threads_or_row_blocks(monkeypatch):
+    """alpha = +45 deg, v0 = 6 m/s, dx = 0.04 m, 400 steps (through the impact): one thread and
+    one block of rows, two threads with two blocks, and two threads with five blocks give the
+    same mass, velocities and pressure to the bit (each row is computed on its own; reductions
+    go through per-row arrays)."""
+    import wallimpact.vof.solver as S
+
+    cfg = C.resolve({"solver": "vof", "scene": {"angle_deg": 45.0, "v0": 6.0, "length": 1.0},
+                     "fluid": {"c0": 120.0}, "vof": {"dx": 0.04}, "run": {"max_density_error": 0.5}})
+    monkeypatch.setattr(S, "MIN_PARALLEL_CELLS", 0)  # every step parallel, small as the grid is
+    scene = build(cfg)
+    probes = build_probes(scene, 0.04)
+    threads = numba.get_num_threads()
+    results = []
+    try:
+        two = min(2, numba.config.NUMBA_NUM_THREADS)
+        ask = numba.get_num_threads
+        for n_threads, blocks in ((1, 1), (two, two), (two, 5)):
+            numba.set_num_threads(n_threads)
+            # more blocks than threads: the solver makes one block per thread it is told of
+            monkeypatch.setattr(S.numba, "get_num_threads", ask if blocks == n_threads else (lambda b=blocks: b))
+            solver = VOFSolver(scene, cfg, probes)
+            for _ in range(400):
+                solver.advance(solver.stable_dt())
+            assert solver._split.shape[0] == blocks + 1
+            results.append((solver.M.copy(), solver.u.copy(), solver.v.copy(), solver.p.copy()))
+        monkeypatch.setattr(S.numba, "get_num_threads", ask)
+    finally:
+        numba.set_num_threads(threads)
+    for other in results[1:]:
+        assert all(np.array_equal(a, b) for a, b in zip(results[0], other))

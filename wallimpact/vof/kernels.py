@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit, prange
 
 _SER = dict(cache=True)  # helpers (inlined into the kernels) and the set-up geometry
-_PAR = dict(parallel=True, cache=True)  # the per-step kernels: prange over the first index i
+_PAR = dict(parallel=True, cache=True)  # the per-step kernels: prange over blocks of rows i
 
 
 # --- exact geometry: polygon clipping ----------------------------------------------------------
@@ -357,6 +357,36 @@ def velocity_rows(ext, grow, ny, prev, out):
 
 
 @njit(**_SER)
+def balanced_split(rows, out):
+    """Split the rows 0 .. nx - 1 of a region (``rows`` [nx, 2], as above) into
+    k = out.size - 1 contiguous blocks of about equal work (a row's cells plus 4 for its
+    overhead): block c is rows out[c] <= i < out[c + 1], out[0] = 0, out[k] = nx.  The per-step
+    kernels run one block per thread (``prange`` over the blocks), so a thread's share follows
+    the liquid, not the row count: at t = 0.06 s in the paper scene the interface rows lie
+    near the wall and an equal split of the rows gave one thread 55% of the cells and 63% of
+    the PLIC work.  Any split gives the same results (each row is computed on its own)."""
+    nx = rows.shape[0]
+    k = out.shape[0] - 1
+    total = 0
+    for i in range(nx):
+        total += max(rows[i, 1] - rows[i, 0], 0) + 4
+    out[0] = 0
+    c = 1
+    acc = 0
+    for i in range(nx):
+        if c >= k:
+            break
+        acc += max(rows[i, 1] - rows[i, 0], 0) + 4
+        while c < k and acc * k >= c * total:
+            out[c] = i + 1
+            c += 1
+    while c < k:
+        out[c] = nx
+        c += 1
+    out[k] = nx
+
+
+@njit(**_SER)
 def _limited(fluxm, ratio, i, j, axis):
     """The flux of face (i, j) scaled by its donor's ratio (see :func:`sweep`)."""
     f = fluxm[i, j]
@@ -416,7 +446,7 @@ def _face_fluxes(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, i,
 
 
 @njit(**_PAR)
-def sweep(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, ratio):
+def sweep(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, ratio, split):
     """One direction-split sweep of the liquid mass M, with geometric (PLIC) fluxes.
 
     The volume crossing a face in dt is the PLIC liquid area of the donor cell's strip swept by
@@ -445,19 +475,23 @@ def sweep(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, ratio):
     ax = 1 if axis == 1 else 0
     # (A prange bound given as a conditional expression is silently not parallelised, and the
     # unsigned loop index mixed with signed integers types as float: hence the int64 index.)
-    for i in prange(nx + 1 - ax):
-        _face_fluxes(F, M, vol_c, vel, aper, vol, nbr, dt, dx, ax, fluxm, rows, np.int64(i), nmax)
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx + 1 - ax
+        for i in range(split[ck], i_hi):
+            _face_fluxes(F, M, vol_c, vel, aper, vol, nbr, dt, dx, ax, fluxm, rows, np.int64(i), nmax)
     # Limit each donor's total outflow to its content: the ratio its outflow faces take.
-    for i in prange(nx):
-        for j in range(rows[i, 0], rows[i, 1]):
-            lo = fluxm[i, j]
-            hi = fluxm[i + 1, j] if axis == 0 else fluxm[i, j + 1]
-            out = max(-lo, 0.0) + max(hi, 0.0)
-            have = M[i, j]
-            r = 1.0
-            if out > have and out > 0.0:
-                r = max(have, 0.0) / out
-            ratio[i, j] = r
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            for j in range(rows[i, 0], rows[i, 1]):
+                lo = fluxm[i, j]
+                hi = fluxm[i + 1, j] if axis == 0 else fluxm[i, j + 1]
+                out = max(-lo, 0.0) + max(hi, 0.0)
+                have = M[i, j]
+                r = 1.0
+                if out > have and out > 0.0:
+                    r = max(have, 0.0) / out
+                ratio[i, j] = r
     # What leaves through the domain edges (serial: the sum in the order of the faces).
     lost = 0.0
     if axis == 0:
@@ -479,38 +513,40 @@ def sweep(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, ratio):
     # The update, _limited written out (a helper taking arrays costs Numba's reference counting
     # on every call, see strip_area): a face's flux is scaled by its donor's ratio; r = 1 leaves
     # it unchanged, so the product is taken always.
-    for i in prange(nx):
-        for j in range(rows[i, 0], rows[i, 1]):
-            rc = ratio[i, j]
-            if axis == 0:
-                lo = fluxm[i, j]
-                hi = fluxm[i + 1, j]
-                if lo > 0.0:
-                    lo *= ratio[i - 1, j]
-                elif lo < 0.0:
-                    lo *= rc
-                if hi > 0.0:
-                    hi *= rc
-                elif hi < 0.0:
-                    hi *= ratio[i + 1, j]
-            else:
-                lo = fluxm[i, j]
-                hi = fluxm[i, j + 1]
-                if lo > 0.0:
-                    lo *= ratio[i, j - 1]
-                elif lo < 0.0:
-                    lo *= rc
-                if hi > 0.0:
-                    hi *= rc
-                elif hi < 0.0:
-                    hi *= ratio[i, j + 1]
-            m = M[i, j] + (lo - hi)
-            M[i, j] = 0.0 if m < 0.0 else m  # round-off of the limiter (a NaN stays, to be reported)
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            for j in range(rows[i, 0], rows[i, 1]):
+                rc = ratio[i, j]
+                if axis == 0:
+                    lo = fluxm[i, j]
+                    hi = fluxm[i + 1, j]
+                    if lo > 0.0:
+                        lo *= ratio[i - 1, j]
+                    elif lo < 0.0:
+                        lo *= rc
+                    if hi > 0.0:
+                        hi *= rc
+                    elif hi < 0.0:
+                        hi *= ratio[i + 1, j]
+                else:
+                    lo = fluxm[i, j]
+                    hi = fluxm[i, j + 1]
+                    if lo > 0.0:
+                        lo *= ratio[i, j - 1]
+                    elif lo < 0.0:
+                        lo *= rc
+                    if hi > 0.0:
+                        hi *= rc
+                    elif hi < 0.0:
+                        hi *= ratio[i, j + 1]
+                m = M[i, j] + (lo - hi)
+                M[i, j] = 0.0 if m < 0.0 else m  # round-off of the limiter (a NaN stays, to be reported)
     return lost
 
 
 @njit(**_PAR)
-def volume_fraction(M, vol_c, dx, rho0, rho_min, held, F, rows, ext):
+def volume_fraction(M, vol_c, dx, rho0, rho_min, held, F, rows, ext, split):
     """F from the liquid mass.  Liquid at p = 0 has the density rho0, so a cell holding less than
     rho0 V is partly void, F = M / (rho0 V dx^2), and one holding more is full (F = 1) and
     compressed; a cell that holds its liquid under tension (``held``, see
@@ -524,27 +560,31 @@ def volume_fraction(M, vol_c, dx, rho0, rho_min, held, F, rows, ext):
     Parallel over i."""
     nx, ny = F.shape
     area = dx * dx
-    for i in prange(nx):
-        jlo, jhi = ny, -1
-        for j in range(rows[i, 0], rows[i, 1]):
-            cap = vol_c[i, j] * area
-            if cap > 0.0:
-                r = M[i, j] / cap
-                if r >= rho0 or (held[i, j] == 1 and r >= rho_min):
-                    F[i, j] = 1.0
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            jlo, jhi = ny, -1
+            for j in range(rows[i, 0], rows[i, 1]):
+                cap = vol_c[i, j] * area
+                if cap > 0.0:
+                    r = M[i, j] / cap
+                    if r >= rho0 or (held[i, j] == 1 and r >= rho_min):
+                        F[i, j] = 1.0
+                    else:
+                        F[i, j] = r / rho0
                 else:
-                    F[i, j] = r / rho0
-            else:
-                F[i, j] = 0.0
-            if M[i, j] != 0.0 or held[i, j] != 0:
-                jlo = min(jlo, j)
-                jhi = max(jhi, j)
-        ext[i, 0] = jlo
-        ext[i, 1] = jhi
-    for i in prange(nx):
-        lo, hi = _grown(ext, 2, i, ny)
-        rows[i, 0] = lo
-        rows[i, 1] = hi
+                    F[i, j] = 0.0
+                if M[i, j] != 0.0 or held[i, j] != 0:
+                    jlo = min(jlo, j)
+                    jhi = max(jhi, j)
+            ext[i, 0] = jlo
+            ext[i, 1] = jhi
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            lo, hi = _grown(ext, 2, i, ny)
+            rows[i, 0] = lo
+            rows[i, 1] = hi
 
 
 @njit(**_SER)
@@ -564,7 +604,7 @@ def _interior(held, au, av, i, j):
 
 # --- equation of state ------------------------------------------------------------------------
 @njit(**_PAR)
-def equation_of_state(F, M, vol_c, au, av, dx, rho0, c0, rho_min, held, rho, p, rows, held_new, colerr, colbad):
+def equation_of_state(F, M, vol_c, au, av, dx, rho0, c0, rho_min, held, rho, p, rows, held_new, colerr, colbad, split):
     """Acoustic equation of state with a void at p = 0 and cavitation.
 
     A full cell holds liquid at rho = M / (V dx^2) and p = c0^2 (rho - rho0).  A cell is full
@@ -584,41 +624,45 @@ def equation_of_state(F, M, vol_c, au, av, dx, rho0, c0, rho_min, held, rho, p, 
     nx, ny = F.shape
     area = dx * dx
     c2 = c0 * c0
-    for i in prange(nx):
-        for j in range(rows[i, 0], rows[i, 1]):
-            cap = vol_c[i, j] * area
-            new = 0
-            if cap > 0.0:
-                r = M[i, j] / cap
-                if r >= rho0:
-                    new = 1
-                elif held[i, j] == 1 and r >= rho_min and rho_min < rho0 and _interior(held, au, av, i, j):
-                    new = 1
-            held_new[i, j] = new
-    for i in prange(nx):
-        ce = 0.0
-        cb = 0
-        for j in range(rows[i, 0], rows[i, 1]):
-            if not math.isfinite(M[i, j]):
-                cb += 1
-            h = held_new[i, j]
-            held[i, j] = h
-            cap = vol_c[i, j] * area
-            if h == 1:
-                r = M[i, j] / cap
-                F[i, j] = 1.0
-                rho[i, j] = r
-                p[i, j] = c2 * (r - rho0)
-                e = abs(r / rho0 - 1.0)
-                if not (e <= ce):
-                    ce = e if math.isfinite(e) else np.inf
-            else:
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            for j in range(rows[i, 0], rows[i, 1]):
+                cap = vol_c[i, j] * area
+                new = 0
                 if cap > 0.0:
-                    F[i, j] = min(M[i, j] / (rho0 * cap), 1.0)
-                rho[i, j] = rho0
-                p[i, j] = 0.0
-        colerr[i] = ce
-        colbad[i] = cb
+                    r = M[i, j] / cap
+                    if r >= rho0:
+                        new = 1
+                    elif held[i, j] == 1 and r >= rho_min and rho_min < rho0 and _interior(held, au, av, i, j):
+                        new = 1
+                held_new[i, j] = new
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            ce = 0.0
+            cb = 0
+            for j in range(rows[i, 0], rows[i, 1]):
+                if not math.isfinite(M[i, j]):
+                    cb += 1
+                h = held_new[i, j]
+                held[i, j] = h
+                cap = vol_c[i, j] * area
+                if h == 1:
+                    r = M[i, j] / cap
+                    F[i, j] = 1.0
+                    rho[i, j] = r
+                    p[i, j] = c2 * (r - rho0)
+                    e = abs(r / rho0 - 1.0)
+                    if not (e <= ce):
+                        ce = e if math.isfinite(e) else np.inf
+                else:
+                    if cap > 0.0:
+                        F[i, j] = min(M[i, j] / (rho0 * cap), 1.0)
+                    rho[i, j] = rho0
+                    p[i, j] = 0.0
+            colerr[i] = ce
+            colbad[i] = cb
     err = 0.0
     bad = 0
     for i in range(nx):
@@ -629,7 +673,7 @@ def equation_of_state(F, M, vol_c, au, av, dx, rho0, c0, rho_min, held, rho, p, 
 
 
 @njit(**_PAR)
-def damped_pressure(p, F, u, v, au, av, vol_c, dx, rho0, c0, alpha, full, pd, rows):
+def damped_pressure(p, F, u, v, au, av, vol_c, dx, rho0, c0, alpha, full, pd, rows, split):
     """Pressure with acoustic damping for the momentum equation: in full cells
     pd = p - alpha rho0 c0 dx div(u) (a bulk viscosity alpha c0 dx, the dissipation an upwind
     acoustic Riemann flux would add; zero in uniform compression, so it leaves a Joukowsky
@@ -638,14 +682,16 @@ def damped_pressure(p, F, u, v, au, av, vol_c, dx, rho0, c0, alpha, full, pd, ro
     and is 0 elsewhere once visited)."""
     nx, ny = F.shape
     k = alpha * rho0 * c0
-    for i in prange(nx):
-        for j in range(rows[i, 0], rows[i, 1]):
-            if F[i, j] >= full and vol_c[i, j] > 0.0:
-                div = (u[i + 1, j] * au[i + 1, j] - u[i, j] * au[i, j]
-                       + v[i, j + 1] * av[i, j + 1] - v[i, j] * av[i, j]) / vol_c[i, j]
-                pd[i, j] = p[i, j] - k * div
-            else:
-                pd[i, j] = 0.0
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            for j in range(rows[i, 0], rows[i, 1]):
+                if F[i, j] >= full and vol_c[i, j] > 0.0:
+                    div = (u[i + 1, j] * au[i + 1, j] - u[i, j] * au[i, j]
+                           + v[i, j + 1] * av[i, j + 1] - v[i, j] * av[i, j]) / vol_c[i, j]
+                    pd[i, j] = p[i, j] - k * div
+                else:
+                    pd[i, j] = 0.0
 
 
 # --- momentum ---------------------------------------------------------------------------------
@@ -670,9 +716,11 @@ def _grad_p(pa, pb, fa, fb, dx, full, theta_min):
 
 @njit(**_SER)
 def _minmod(a, b):
-    if a * b <= 0.0:
-        return 0.0
-    return a if abs(a) < abs(b) else b
+    # Written as two selects, not branches: the signs in noisy liquid are unpredictable and
+    # the branches cost the momentum update 40% of its time (2.35 -> 1.44 ms a step of the
+    # paper scene at t = 0.06 s, one thread; the same values, NaN included).
+    m = a if abs(a) < abs(b) else b
+    return 0.0 if a * b <= 0.0 else m
 
 
 @njit(**_SER)
@@ -689,7 +737,7 @@ def _upwind2(m2, m1, c, p1, p2, vel):
 
 
 @njit(**_PAR)
-def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un, vn, code_u, code_v, rows):
+def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un, vn, code_u, code_v, rows, split):
     """New face velocities (un, vn) from (u, v): pressure gradient over rho0 (acoustic
     approximation; a face with no open area carries no velocity), gravity on v, limited
     second-order upwind advection (:func:`_upwind2`) and laminar viscosity (solid neighbours
@@ -714,38 +762,40 @@ def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un,
     # the signed index that keeps it inside the array, as before.
     one = np.uint64(1)
     two = np.uint64(2)
-    for i in prange(nx + 1):
-        j0, j1 = _u_range(rows, i)
-        iu = np.uint64(i)
-        for j in range(j0, j1):
-            ju = np.uint64(j)
-            code_u[iu, ju] = 0
-            un[iu, ju] = 0.0
-            if au[iu, ju] <= 0.0:
-                continue
-            fl = F[iu - one, ju] if i > 0 else 0.0
-            fr = F[iu, ju] if i < nx else 0.0
-            if fl <= feps and fr <= feps:
-                continue
-            liquid = (fl >= 0.5 and fr >= 0.5) or fl >= full or fr >= full
-            code_u[iu, ju] = 2 if liquid else 1
-            if i == 0 or i == nx:
-                continue  # set below from the inner face
-            uc = u[iu, ju]
-            vb = 0.25 * (v[iu - one, ju] + v[iu, ju] + v[iu - one, ju + one] + v[iu, ju + one])
-            ul = u[iu - one, ju]
-            ur = u[iu + one, ju]
-            ud = u[iu, ju - one] if j > 0 else uc
-            uu = u[iu, ju + one] if j < ny - 1 else uc
-            ull = u[iu - two, ju] if i > 1 else ul
-            urr = u[iu + two, ju] if i < nx - 1 else ur
-            udd = u[iu, ju - two] if j > 1 else ud
-            uuu = u[iu, ju + two] if j < ny - 2 else uu
-            dudx = _upwind2(ull, ul, uc, ur, urr, uc) * inv
-            dudy = _upwind2(udd, ud, uc, uu, uuu, vb) * inv
-            lap = (ul + ur + ud + uu - 4.0 * uc) * nu_dx2
-            gp = _grad_p(p[iu - one, ju], p[iu, ju], fl, fr, dx, full, theta_min) if liquid else 0.0
-            un[iu, ju] = uc + dt * (-gp / rho0 - uc * dudx - vb * dudy + lap)
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx + 1
+        for i in range(split[ck], i_hi):
+            j0, j1 = _u_range(rows, i)
+            iu = np.uint64(i)
+            for j in range(j0, j1):
+                ju = np.uint64(j)
+                code_u[iu, ju] = 0
+                un[iu, ju] = 0.0
+                if au[iu, ju] <= 0.0:
+                    continue
+                fl = F[iu - one, ju] if i > 0 else 0.0
+                fr = F[iu, ju] if i < nx else 0.0
+                if fl <= feps and fr <= feps:
+                    continue
+                liquid = (fl >= 0.5 and fr >= 0.5) or fl >= full or fr >= full
+                code_u[iu, ju] = 2 if liquid else 1
+                if i == 0 or i == nx:
+                    continue  # set below from the inner face
+                uc = u[iu, ju]
+                vb = 0.25 * (v[iu - one, ju] + v[iu, ju] + v[iu - one, ju + one] + v[iu, ju + one])
+                ul = u[iu - one, ju]
+                ur = u[iu + one, ju]
+                ud = u[iu, ju - one] if j > 0 else uc
+                uu = u[iu, ju + one] if j < ny - 1 else uc
+                ull = u[iu - two, ju] if i > 1 else ul
+                urr = u[iu + two, ju] if i < nx - 1 else ur
+                udd = u[iu, ju - two] if j > 1 else ud
+                uuu = u[iu, ju + two] if j < ny - 2 else uu
+                dudx = _upwind2(ull, ul, uc, ur, urr, uc) * inv
+                dudy = _upwind2(udd, ud, uc, uu, uuu, vb) * inv
+                lap = (ul + ur + ud + uu - 4.0 * uc) * nu_dx2
+                gp = _grad_p(p[iu - one, ju], p[iu, ju], fl, fr, dx, full, theta_min) if liquid else 0.0
+                un[iu, ju] = uc + dt * (-gp / rho0 - uc * dudx - vb * dudy + lap)
     j0, j1 = _u_range(rows, 0)
     for j in range(j0, j1):
         if code_u[0, j] > 0:
@@ -755,38 +805,40 @@ def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un,
         if code_u[nx, j] > 0:
             un[nx, j] = max(un[nx - 1, j], 0.0) if nx > 1 else 0.0
     # v faces (unsigned reads, as above)
-    for i in prange(nx):
-        j0, j1 = _v_range(rows, i)
-        iu = np.uint64(i)
-        for j in range(j0, j1):
-            ju = np.uint64(j)
-            code_v[iu, ju] = 0
-            vn[iu, ju] = 0.0
-            if av[iu, ju] <= 0.0:
-                continue
-            fb = F[iu, ju - one] if j > 0 else 0.0
-            ft = F[iu, ju] if j < ny else 0.0
-            if fb <= feps and ft <= feps:
-                continue
-            liquid = (fb >= 0.5 and ft >= 0.5) or fb >= full or ft >= full
-            code_v[iu, ju] = 2 if liquid else 1
-            if j == 0 or j == ny:
-                continue
-            vc = v[iu, ju]
-            ub = 0.25 * (u[iu, ju - one] + u[iu + one, ju - one] + u[iu, ju] + u[iu + one, ju])
-            vd = v[iu, ju - one]
-            vu = v[iu, ju + one]
-            vl = v[iu - one, ju] if i > 0 else vc
-            vr = v[iu + one, ju] if i < nx - 1 else vc
-            vdd = v[iu, ju - two] if j > 1 else vd
-            vuu = v[iu, ju + two] if j < ny - 1 else vu
-            vll = v[iu - two, ju] if i > 1 else vl
-            vrr = v[iu + two, ju] if i < nx - 2 else vr
-            dvdy = _upwind2(vdd, vd, vc, vu, vuu, vc) * inv
-            dvdx = _upwind2(vll, vl, vc, vr, vrr, ub) * inv
-            lap = (vl + vr + vd + vu - 4.0 * vc) * nu_dx2
-            gp = _grad_p(p[iu, ju - one], p[iu, ju], fb, ft, dx, full, theta_min) if liquid else 0.0
-            vn[iu, ju] = vc + dt * (-gp / rho0 - g - ub * dvdx - vc * dvdy + lap)
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            j0, j1 = _v_range(rows, i)
+            iu = np.uint64(i)
+            for j in range(j0, j1):
+                ju = np.uint64(j)
+                code_v[iu, ju] = 0
+                vn[iu, ju] = 0.0
+                if av[iu, ju] <= 0.0:
+                    continue
+                fb = F[iu, ju - one] if j > 0 else 0.0
+                ft = F[iu, ju] if j < ny else 0.0
+                if fb <= feps and ft <= feps:
+                    continue
+                liquid = (fb >= 0.5 and ft >= 0.5) or fb >= full or ft >= full
+                code_v[iu, ju] = 2 if liquid else 1
+                if j == 0 or j == ny:
+                    continue
+                vc = v[iu, ju]
+                ub = 0.25 * (u[iu, ju - one] + u[iu + one, ju - one] + u[iu, ju] + u[iu + one, ju])
+                vd = v[iu, ju - one]
+                vu = v[iu, ju + one]
+                vl = v[iu - one, ju] if i > 0 else vc
+                vr = v[iu + one, ju] if i < nx - 1 else vc
+                vdd = v[iu, ju - two] if j > 1 else vd
+                vuu = v[iu, ju + two] if j < ny - 1 else vu
+                vll = v[iu - two, ju] if i > 1 else vl
+                vrr = v[iu + two, ju] if i < nx - 2 else vr
+                dvdy = _upwind2(vdd, vd, vc, vu, vuu, vc) * inv
+                dvdx = _upwind2(vll, vl, vc, vr, vrr, ub) * inv
+                lap = (vl + vr + vd + vu - 4.0 * vc) * nu_dx2
+                gp = _grad_p(p[iu, ju - one], p[iu, ju], fb, ft, dx, full, theta_min) if liquid else 0.0
+                vn[iu, ju] = vc + dt * (-gp / rho0 - g - ub * dvdx - vc * dvdy + lap)
     for i in range(nx):
         j0, j1 = _v_range(rows, i)
         if j1 > j0 and j0 == 0 and code_v[i, 0] > 0:
@@ -796,7 +848,7 @@ def momentum(u, v, p, F, au, av, dt, dx, rho0, g, nu, full, theta_min, feps, un,
 
 
 @njit(**_PAR)
-def extrapolate(wn, w, aper, code, n_pass, gen, v_extra, rows, axis, colmax):
+def extrapolate(wn, w, aper, code, n_pass, gen, v_extra, rows, axis, colmax, split):
     """Velocity extension from the liquid faces (code 2): in a first pass every open face next
     to a liquid face, ballistic or dry, takes the mean of its liquid neighbours (so that the
     free surface moves with the liquid beneath it, instead of falling freely); then
@@ -824,90 +876,117 @@ def extrapolate(wn, w, aper, code, n_pass, gen, v_extra, rows, axis, colmax):
     n0, n1 = w.shape
     unknown = 1000
     # The liquid faces keep their values; the first pass extends them to their neighbours.
-    for i in prange(n0):
-        m = 0.0
-        j0, j1 = _u_range(rows, i) if axis == 0 else _v_range(rows, i)
-        for j in range(j0, j1):
-            c = code[i, j]
-            if c == 2:
-                gen[i, j] = 0
-                x = wn[i, j]
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else n0
+        for i in range(split[ck], i_hi):
+            m = 0.0
+            j0, j1 = _u_range(rows, i) if axis == 0 else _v_range(rows, i)
+            for j in range(j0, j1):
+                c = code[i, j]
+                if c == 2:
+                    gen[i, j] = 0
+                    x = wn[i, j]
+                    w[i, j] = x
+                    if aper[i, j] > 0.0 and abs(x) > m:
+                        m = abs(x)
+                    continue
+                x = wn[i, j] if c == 1 else 0.0
+                gg = 1 if c == 1 else unknown
+                if aper[i, j] > 0.0:
+                    # the mean of the liquid (code 2) neighbours, written out here: a helper taking
+                    # arrays costs Numba's reference counting on every call (see strip_area)
+                    s = 0.0
+                    k = 0
+                    if i > 0 and code[i - 1, j] == 2:
+                        s += wn[i - 1, j]
+                        k += 1
+                    if i < n0 - 1 and code[i + 1, j] == 2:
+                        s += wn[i + 1, j]
+                        k += 1
+                    if j > 0 and code[i, j - 1] == 2:
+                        s += wn[i, j - 1]
+                        k += 1
+                    if j < n1 - 1 and code[i, j + 1] == 2:
+                        s += wn[i, j + 1]
+                        k += 1
+                    if k > 0:
+                        x = s / k
+                        if c == 0:
+                            gg = 2
                 w[i, j] = x
-                if aper[i, j] > 0.0 and abs(x) > m:
-                    m = abs(x)
-                continue
-            x = wn[i, j] if c == 1 else 0.0
-            gg = 1 if c == 1 else unknown
-            if aper[i, j] > 0.0:
-                # the mean of the liquid (code 2) neighbours, written out here: a helper taking
-                # arrays costs Numba's reference counting on every call (see strip_area)
-                s = 0.0
-                k = 0
-                if i > 0 and code[i - 1, j] == 2:
-                    s += wn[i - 1, j]
-                    k += 1
-                if i < n0 - 1 and code[i + 1, j] == 2:
-                    s += wn[i + 1, j]
-                    k += 1
-                if j > 0 and code[i, j - 1] == 2:
-                    s += wn[i, j - 1]
-                    k += 1
-                if j < n1 - 1 and code[i, j + 1] == 2:
-                    s += wn[i, j + 1]
-                    k += 1
-                if k > 0:
-                    x = s / k
-                    if c == 0:
-                        gg = 2
-            w[i, j] = x
-            gen[i, j] = gg
-        colmax[i] = m
+                gen[i, j] = gg
+            colmax[i] = m
     vliq = 0.0
     for i in range(n0):
         if colmax[i] > vliq:
             vliq = colmax[i]
     for p in range(n_pass):
         level = 3 + p
-        for i in prange(n0):
+        for ck in prange(split.shape[0] - 1):
+            i_hi = split[ck + 1] if ck < split.shape[0] - 2 else n0
+            for i in range(split[ck], i_hi):
+                j0, j1 = _u_range(rows, i) if axis == 0 else _v_range(rows, i)
+                for j in range(j0, j1):
+                    if gen[i, j] != unknown or aper[i, j] <= 0.0:
+                        continue
+                    s = 0.0  # the mean of the neighbours known before this pass
+                    k = 0
+                    if i > 0 and gen[i - 1, j] < level:
+                        s += w[i - 1, j]
+                        k += 1
+                    if i < n0 - 1 and gen[i + 1, j] < level:
+                        s += w[i + 1, j]
+                        k += 1
+                    if j > 0 and gen[i, j - 1] < level:
+                        s += w[i, j - 1]
+                        k += 1
+                    if j < n1 - 1 and gen[i, j + 1] < level:
+                        s += w[i, j + 1]
+                        k += 1
+                    if k > 0:
+                        w[i, j] = s / k
+                        gen[i, j] = level
+    cap = vliq + v_extra
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else n0
+        for i in range(split[ck], i_hi):
+            m = 0.0
             j0, j1 = _u_range(rows, i) if axis == 0 else _v_range(rows, i)
             for j in range(j0, j1):
-                if gen[i, j] != unknown or aper[i, j] <= 0.0:
+                if gen[i, j] == unknown or aper[i, j] <= 0.0:
+                    w[i, j] = 0.0
                     continue
-                s = 0.0  # the mean of the neighbours known before this pass
-                k = 0
-                if i > 0 and gen[i - 1, j] < level:
-                    s += w[i - 1, j]
-                    k += 1
-                if i < n0 - 1 and gen[i + 1, j] < level:
-                    s += w[i + 1, j]
-                    k += 1
-                if j > 0 and gen[i, j - 1] < level:
-                    s += w[i, j - 1]
-                    k += 1
-                if j < n1 - 1 and gen[i, j + 1] < level:
-                    s += w[i, j + 1]
-                    k += 1
-                if k > 0:
-                    w[i, j] = s / k
-                    gen[i, j] = level
-    cap = vliq + v_extra
-    for i in prange(n0):
-        m = 0.0
-        j0, j1 = _u_range(rows, i) if axis == 0 else _v_range(rows, i)
-        for j in range(j0, j1):
-            if gen[i, j] == unknown or aper[i, j] <= 0.0:
-                w[i, j] = 0.0
-                continue
-            if gen[i, j] != 0:
-                w[i, j] = min(max(w[i, j], -cap), cap)
-            if abs(w[i, j]) > m:
-                m = abs(w[i, j])
-        colmax[i] = m
+                if gen[i, j] != 0:
+                    w[i, j] = min(max(w[i, j], -cap), cap)
+                if abs(w[i, j]) > m:
+                    m = abs(w[i, j])
+            colmax[i] = m
     vmax = 0.0
     for i in range(n0):
         if colmax[i] > vmax:
             vmax = colmax[i]
     return vmax
+
+
+# --- diagnostics -----------------------------------------------------------------------------
+@njit(**_SER)
+def region_sum(a, rows):
+    """Sum of a [nx, ny] over the region ``rows`` (zero outside it), compensated (Neumaier
+    1974): the error is about one rounding of the result whatever the number of terms, as
+    math.fsum's nearly, at 50 microseconds for the paper scene's liquid region instead of
+    fsum's 7 ms over the whole grid (called at every sample interval, 1,000 times in 0.1 s)."""
+    s = 0.0
+    c = 0.0
+    for i in range(a.shape[0]):
+        for j in range(rows[i, 0], rows[i, 1]):
+            x = a[i, j]
+            t = s + x
+            if abs(s) >= abs(x):
+                c += (s - t) + x
+            else:
+                c += (x - t) + s
+            s = t
+    return s + c
 
 
 # --- wall pressure ----------------------------------------------------------------------------

@@ -213,8 +213,12 @@ class VOFSolver:
         self._rows[:, 1] = ny
         self._ext = np.zeros((nx, 2), dtype=np.int64)
         self.held = (self.F >= FULL).astype(np.int8)
+        # Blocks of rows of about equal work, one per thread (kernels.balanced_split): of the
+        # liquid region for the mass kernels, of the velocity region for the velocity kernels.
+        self._split = np.array([0, nx], dtype=np.int64)
+        self._vsplit = self._split.copy()
         K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._rows,
-                          self._ext)
+                          self._ext, self._split)
         self.u = np.zeros((nx + 1, ny))
         self.v = np.zeros((nx, ny + 1))
         for k, box in enumerate(scene.fluids):
@@ -285,7 +289,7 @@ class VOFSolver:
         g = self.grid
         return K.equation_of_state(self.F, self.M, g.vol_c, g.au, g.av, self.dx, self.rho0, self.c0, self.rho_min,
                                    self.held, self.rho, self.p, self._rows, self._held_new, self._colerr,
-                                   self._colbad)
+                                   self._colbad, self._split)
 
     def advance(self, dt: float) -> None:
         """One explicit step: momentum, then split VOF/mass transport, then the equation of state.
@@ -310,6 +314,11 @@ class VOFSolver:
         vrows = self._vrows
         n_active = K.velocity_rows(self._ext, 2 + VBOX_GROW, self.grid.ny, self._vrows_prev, vrows)
         threads = numba.get_num_threads()
+        if self._split.shape[0] != threads + 1:
+            self._split = np.zeros(threads + 1, dtype=np.int64)
+            self._vsplit = np.zeros(threads + 1, dtype=np.int64)
+        K.balanced_split(self._rows, self._split)
+        K.balanced_split(vrows, self._vsplit)
         if threads > 1 and n_active < MIN_PARALLEL_CELLS:
             numba.set_num_threads(1)  # a small region: the thread pool's start-up costs more than it saves
             try:
@@ -325,13 +334,13 @@ class VOFSolver:
         th = self.theta
         if self._implicit is None:
             K.damped_pressure(self.p, self.F, self.u, self.v, g.au, g.av, g.vol_c, self.dx, self.rho0, self.c0,
-                              self.damping, FULL, self._pd, vrows)
+                              self.damping, FULL, self._pd, vrows, self._vsplit)
         else:  # the explicit part (1 - theta) p^n of the theta-weighted pressure
             np.multiply(self.p, 1.0 - th, out=self._pd)
             self._u_old[...] = self.u
             self._v_old[...] = self.v
         K.momentum(self.u, self.v, self._pd, self.F, g.au, g.av, dt, self.dx, self.rho0, self.g, self.nu,
-                   FULL, THETA_MIN, FEPS, self._un, self._vn, self._code_u, self._code_v, vrows)
+                   FULL, THETA_MIN, FEPS, self._un, self._vn, self._code_u, self._code_v, vrows, self._vsplit)
         t1 = time.perf_counter()
         if self._implicit is not None:
             try:
@@ -346,9 +355,9 @@ class VOFSolver:
                                       "reduce vof.acoustic_cfl or raise vof.solver_rtol") from None
         t1s = time.perf_counter()
         vu = K.extrapolate(self._un, self.u, g.au, self._code_u, N_PASS, self._gen_u, self._v_extra, vrows, 0,
-                           self._colmax)
+                           self._colmax, self._vsplit)
         vv = K.extrapolate(self._vn, self.v, g.av, self._code_v, N_PASS, self._gen_v, self._v_extra, vrows, 1,
-                           self._colmax)
+                           self._colmax, self._vsplit)
         self._vmax = max(vu, vv)
         t2 = time.perf_counter()
         if self._implicit is not None:  # transport with the continuity equation's velocity
@@ -361,9 +370,9 @@ class VOFSolver:
         for axis in order:
             vel, aper = (tu, g.au) if axis == 0 else (tv, g.av)
             self.escaped_mass += K.sweep(self.F, self.M, g.vol_c, vel, aper, g.vol, g.nbr, dt, self.dx, axis,
-                                         self._fluxm, self._rows, self._ratio)
+                                         self._fluxm, self._rows, self._ratio, self._split)
             K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._rows,
-                              self._ext)
+                              self._ext, self._split)
         t3 = time.perf_counter()
         self._err, bad = self._state()
         t4 = time.perf_counter()
@@ -399,7 +408,7 @@ class VOFSolver:
         """Liquid mass per unit width (in the domain plus what left through its edges, as the SPH
         solver counts escaped particles), kinetic energy, density error, escaped mass fraction."""
         K.cell_velocity(self.u, self.v, self._uc, self._vc)
-        inside = float(math.fsum(self.M.ravel()))
+        inside = float(K.region_sum(self.M, self._rows))  # M = 0 outside the liquid region
         ke = 0.5 * float(np.sum(self.M * (self._uc ** 2 + self._vc ** 2)))
         return {"mass": inside + self.escaped_mass, "mass_in_domain": inside, "kinetic_energy": ke,
                 "max_density_error": float(self._err),
