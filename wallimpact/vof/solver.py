@@ -370,9 +370,8 @@ class VOFSolver:
         for axis in order:
             vel, aper = (tu, g.au) if axis == 0 else (tv, g.av)
             self.escaped_mass += K.sweep(self.F, self.M, g.vol_c, vel, aper, g.vol, g.nbr, dt, self.dx, axis,
-                                         self._fluxm, self._rows, self._ratio, self._split)
-            K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._rows,
-                              self._ext, self._split)
+                                         self._fluxm, self._rows, self._ratio, self.rho0, self.rho_min, self.held,
+                                         self._ext, self._split)
         t3 = time.perf_counter()
         self._err, bad = self._state()
         t4 = time.perf_counter()
