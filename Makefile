@@ -49,7 +49,7 @@ test-slow: $(STAMP)
 ## Speed: SPH particle-steps/s (time split per step) and VOF cell-steps/s, on 1 and all threads.
 bench: $(STAMP)
 	$(BIN)/python bench/bench_sph.py
-	$(BIN)/python bench/bench_vof.py
+	$(BIN)/python bench/bench_vof.py --whole
 
 ## Regenerate configs/default.yaml and the README's config reference from the schema.
 docs: $(STAMP)

@@ -4,12 +4,14 @@ The paper scene (alpha = 0, v0 = 4 m/s, c0 = 1400 m/s) at dx = 0.01 m: prints th
 cells, time steps per simulated second, cell-steps per second on 1 and on all threads, the
 time per step split into momentum (damped pressure + face velocities), velocity extension,
 mass transport (two sweeps + volume fractions) and equation of state, and the wall time to
-simulate the first 0.1 s (measured over --sim-time from t = 0 and scaled when shorter; the
-liquid spreads, so the later steps cost a little more than the first ones).  The machine is a
+simulate the first 0.1 s (measured over --sim-time from t = 0 and scaled when shorter).  The
+liquid spreads and cavitates after the impact, so the later steps cost more than the first
+ones (at t = 0.06 s about 1.7x): ``--whole`` also runs the first 0.1 s itself, once, on all
+threads, and prints its wall time (the figure the issue's target is about; make bench does).  The machine is a
 shared virtual one whose speed varies from minute to minute (up to 2x seen), so each thread
 count is measured ``--repeats`` times, alternating, each time from a fresh solver, and the
 best and the median repeat are printed; the best is the figure the README quotes.
-Usage: python bench/bench_vof.py [--dx DX] [--sim-time T] [--repeats R] [--json]
+Usage: python bench/bench_vof.py [--dx DX] [--sim-time T] [--repeats R] [--whole] [--json]
 """
 
 import argparse
@@ -58,6 +60,7 @@ def main():
     ap.add_argument("--dx", type=float, default=0.01)
     ap.add_argument("--sim-time", type=float, default=0.02)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--whole", action="store_true", help="also simulate the first 0.1 s itself, on all threads")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     thread_counts = sorted({1, numba.config.NUMBA_NUM_THREADS})
@@ -81,6 +84,15 @@ def main():
                   f"measured over {args.sim_time:g} s simulated)")
     if len(results) == 2 and not args.json:
         print(f"speed-up 1 -> {results[1]['threads']} threads: {results[0]['wall_s'] / results[1]['wall_s']:.2f}x")
+    if args.whole:
+        threads = thread_counts[-1]
+        r = measure(threads, args.dx, 0.1)
+        r["whole"] = True
+        results.append(r)
+        if not args.json:
+            split = ", ".join(f"{k} {v:.2f}" for k, v in r["ms_per_step"].items())
+            print(f"VOF dx={args.dx:g}: the first 0.1 s itself on {threads} thread(s): {r['wall_s']:.1f} s of wall "
+                  f"time, {r['steps']} steps, {1e3 * r['wall_s'] / r['steps']:.2f} ms/step ({split} ms)")
     if args.json:
         print(json.dumps(results))
 

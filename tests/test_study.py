@@ -146,3 +146,23 @@ def test_uncertainty_comes_from_the_nearest_study_scene_at_the_same_resolution(t
     np.testing.assert_array_equal(out.gci_quasi_static_peak.to_numpy()[:2], [0.2, 0.07])
     assert out.gci_quasi_static_peak.iloc[2:].isna().all()
     assert list(out.gci_scene) == ["a+45_v2", "a-45_v2", "", ""]
+
+
+def test_uncertainty_of_a_level_in_two_triplets_comes_from_the_finer_one(tmp_path):
+    """A four-level ladder 0.04 / 0.02 / 0.01 / 0.005: dx = 0.01 is the fine level of the
+    coarse triplet and the medium level of the fine one; the fine triplet's GCI is used,
+    whatever the order of the rows in gci.csv."""
+    from wallimpact.report import attach_uncertainty
+    rows = [
+        {"solver": "vof", "scene": "a+0_v2", "angle_deg": 0, "v0": 2, "quantity": "impulse",
+         "h_fine": 0.005, "h_medium": 0.01, "gci_fine": 0.01, "gci_medium": 0.03},
+        {"solver": "vof", "scene": "a+0_v2", "angle_deg": 0, "v0": 2, "quantity": "impulse",
+         "h_fine": 0.01, "h_medium": 0.02, "gci_fine": 0.08, "gci_medium": 0.2},
+    ]
+    cases = pd.DataFrame([{"solver": "vof", "angle_deg": 0.0, "v0": 2.0, "resolution_m": 0.01},
+                          {"solver": "vof", "angle_deg": 0.0, "v0": 2.0, "resolution_m": 0.02}])
+    for order in (rows, rows[::-1]):
+        path = tmp_path / "gci.csv"
+        pd.DataFrame(order).to_csv(path, index=False)
+        out = attach_uncertainty(cases, path)
+        np.testing.assert_array_equal(out.gci_impulse.to_numpy(), [0.03, 0.2])

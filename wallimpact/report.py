@@ -123,7 +123,10 @@ def attach_uncertainty(cases: pd.DataFrame, gci_path: Path | None) -> pd.DataFra
     """Add, for every case, the relative numerical uncertainty (GCI) of each quantity at the
     resolution it ran at, from the study's three-level refinement of the nearest study scene
     (same solver; nearest angle, then nearest v0).  ``gci_<quantity>`` is relative (0.1 = 10%),
-    ``gci_scene`` names the study scene it came from; NaN where the study has no such level."""
+    ``gci_scene`` names the study scene it came from; NaN where the study has no such level.
+    With a ladder of four levels or more a resolution can be the fine level of one triplet and
+    the medium level of the next finer one: the finer triplet's estimate is used (it rests on
+    the better-resolved runs)."""
     cases = cases.copy()
     for q in GCI_COLUMNS:
         cases[f"gci_{q}"] = np.nan
@@ -142,7 +145,8 @@ def attach_uncertainty(cases: pd.DataFrame, gci_path: Path | None) -> pd.DataFra
             continue
         d = (np.abs(cand.angle_deg - c.angle_deg) * 100 + np.abs(cand.v0 - c.v0))
         scene = cand.loc[d.idxmin(), "scene"]
-        for _, r in cand[cand.scene == scene].iterrows():
+        # coarsest triplet first, so that the finest one's value is the one left
+        for _, r in cand[cand.scene == scene].sort_values("h_fine", ascending=False).iterrows():
             value = r.gci_fine if np.isclose(r.h_fine, h) else r.gci_medium
             cases.loc[idx, f"gci_{r.quantity}"] = value
         cases.loc[idx, "gci_scene"] = scene
