@@ -15,6 +15,20 @@ Grid conventions (shared with :mod:`wallimpact.vof.solver`):
   at the void's p = 0.
 
 Each kernel cites its source in its docstring.
+
+What the per-step kernels' speed depends on (Numba 0.68, measured on the paper scene at
+dx = 0.01 m, t = 0.06 s; results bit-identical before and after each change):
+
+* a helper that takes arrays and branches is not free: Numba keeps reference counting of its
+  array arguments on every call (60-80 ns a call, against 8 ns for the same arithmetic written
+  in the loop), so the hot loops read the arrays themselves and call helpers of scalars
+  (:func:`strip_area`, :func:`_normal_from`, :func:`_upwind2`);
+* a signed index is wrapped around when negative (a compare and a select per read): where an
+  index is known to be inside the array, reads use uint64 indices (every operand uint64:
+  uint64 mixed with int64 types as float);
+* unpredictable branches (signs in noisy liquid) cost more than the arithmetic they skip:
+  :func:`_minmod` is two selects;
+* a ``prange`` whose bound is a conditional expression is silently a plain ``range``.
 """
 
 from __future__ import annotations
@@ -24,7 +38,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-_SER = dict(cache=True)  # helpers (inlined into the kernels) and the set-up geometry
+_SER = dict(cache=True)  # helpers (scalar ones are inlined into the kernels) and the set-up geometry
 _PAR = dict(parallel=True, cache=True)  # the per-step kernels: prange over blocks of rows i
 
 
