@@ -3,15 +3,16 @@
 # Base: the fast preset (SPH d0 = 0.02 m, VOF dx = 0.02 m, c0 = 120 m/s, what make table1
 # runs), the paper's scene, t_end = 0.3 s.  Scenes: alpha = +45, 0, -45 deg at v0 = 2 and
 # 6 m/s.  Around the base, one choice at a time: the resolution ladder of each solver (three
-# levels: the Grid Convergence Index; the finest is each scene's reference), the sound speed
-# (60 m/s = 10 x the largest v0, 240 m/s = 40 x, 1400 m/s: the paper's), the CFL number
-# (half the default), the gap and the block length (does a shorter block give the 4 m
-# answer?), and the smoke preset.
+# levels or more: the Grid Convergence Index from each three consecutive ones; the finest is
+# each scene's reference), the sound speed (60 m/s = 10 x the largest v0, 240 m/s = 40 x,
+# 1400 m/s: the paper's), the CFL number (half the default), the gap and the block length
+# (does a shorter block give the 4 m answer?), and the smoke and standard presets.
 # The end-time rule is replayed on every run's stored series (end_time_rule.csv).
 #
-# Cost on this 2-core machine: about 50 minutes with --jobs 2 (README, "The study").
-# The paper's resolution (SPH d0 = 0.005 m, c0 = 1400 m/s) is out of its reach: one run of
-# 0.3 s is ~260,000 steps of 80,000 particles, 1.4-2.4 h at 2.4-4.2 M particle-steps/s.
+# Cost on this 2-core machine: about 2.5 hours with --jobs 2 (README, "The study"; the VOF
+# dx = 0.005 m level alone is ~1.5 h of one core).  SPH d0 = 0.005 m is not in the ladder:
+# at c0 = 120 m/s one run of 0.3 s is ~23,000 steps of 80,000 particles, 30-70 min, six of
+# them 3-7 h; the paper's resolution (also c0 = 1400 m/s) is ~260,000 steps, 1.4-2.4 h a run.
 name: tradeoff
 fidelity: fast
 scene:
@@ -36,11 +37,11 @@ study:
     - {angle_deg: -45, v0: 6}
   refine:
     sph.d0: [0.04, 0.02, 0.01]
-    vof.dx: [0.04, 0.02, 0.01]
+    vof.dx: [0.04, 0.02, 0.01, 0.005]
   vary:
     fluid.c0: [60, 240, 1400]
     sph.cfl: [0.125]
     vof.cfl: [0.25]
     scene.gap: [0.04]
     scene.length: [1.0, 2.0]
-    fidelity: [smoke]
+    fidelity: [smoke, standard]
