@@ -460,16 +460,15 @@ def _face_fluxes(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, i,
 
 
 @njit(**_PAR)
-def sweep(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, ratio, rho0, rho_min, held, ext, split):
+def sweep(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, ratio, split):
     """One direction-split sweep of the liquid mass M, with geometric (PLIC) fluxes.
 
     The volume crossing a face in dt is the PLIC liquid area of the donor cell's strip swept by
     the face velocity (Youngs normal, F of the donor) times the face's open fraction; the mass
     flux is that volume times the donor's liquid density M / (F V).  Each donor's total outflow
     is limited to what it holds, so M >= 0, and M is conserved to round-off: the fluxes are
-    differences of one face array.  Then F, ``ext`` and the liquid region ``rows`` follow from
-    the new M exactly as :func:`volume_fraction` computes them (fused into the last pass: one
-    pass over the region and one kernel call fewer a sweep).  In full cells the flux is the first-order upwind mass flux
+    differences of one face array.  Afterwards F = min(1, M / (rho0 V)) is updated by
+    :func:`volume_fraction`.  In full cells the flux is the first-order upwind mass flux
     rho u A dt, i.e. the continuity equation of the acoustic liquid; at the free surface it is
     the geometric VOF flux of the liquid at p = 0 (rho = rho0).
 
@@ -479,9 +478,7 @@ def sweep(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, ratio, rh
     unlimited face fluxes (into ``fluxm`` [nx+1, ny+1], work space; a face with a flux has a
     donor holding liquid, so it is visited); each donor's limiting ratio
     r = min(1, M / outflow) (into ``ratio`` [nx, ny], work space); then M from the limited
-    fluxes, a face's flux scaled by its donor's ratio (:func:`_limited`), and F; a fourth
-    grows the region from ``ext``.  Passes 1-3 use the blocks of rows ``split``
-    (:func:`balanced_split`).  This is the same
+    fluxes, a face's flux scaled by its donor's ratio (:func:`_limited`).  This is the same
     arithmetic as limiting the fluxes in place cell after cell: a face is scaled only by its
     donor, once, and a donor's ratio depends only on its own outflow faces, which no other
     cell scales.
@@ -490,7 +487,6 @@ def sweep(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, ratio, rh
     nx, ny = F.shape
     nmax = nx if axis == 0 else ny
     ax = 1 if axis == 1 else 0
-    area = dx * dx
     # (A prange bound given as a conditional expression is silently not parallelised, and the
     # unsigned loop index mixed with signed integers types as float: hence the int64 index.)
     for ck in prange(split.shape[0] - 1):
@@ -534,7 +530,6 @@ def sweep(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, ratio, rh
     for ck in prange(split.shape[0] - 1):
         i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
         for i in range(split[ck], i_hi):
-            jlo, jhi = ny, -1
             for j in range(rows[i, 0], rows[i, 1]):
                 rc = ratio[i, j]
                 if axis == 0:
@@ -560,29 +555,7 @@ def sweep(F, M, vol_c, vel, aper, vol, nbr, dt, dx, axis, fluxm, rows, ratio, rh
                     elif hi < 0.0:
                         hi *= ratio[i, j + 1]
                 m = M[i, j] + (lo - hi)
-                m = 0.0 if m < 0.0 else m  # round-off of the limiter (a NaN stays, to be reported)
-                M[i, j] = m
-                # the volume fraction, as volume_fraction (fused here: one pass fewer a sweep)
-                cap = vol_c[i, j] * area
-                if cap > 0.0:
-                    r = m / cap
-                    if r >= rho0 or (held[i, j] == 1 and r >= rho_min):
-                        F[i, j] = 1.0
-                    else:
-                        F[i, j] = r / rho0
-                else:
-                    F[i, j] = 0.0
-                if m != 0.0 or held[i, j] != 0:
-                    jlo = min(jlo, j)
-                    jhi = max(jhi, j)
-            ext[i, 0] = jlo
-            ext[i, 1] = jhi
-    for ck in prange(split.shape[0] - 1):
-        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
-        for i in range(split[ck], i_hi):
-            lo, hi = _grown(ext, 2, i, ny)
-            rows[i, 0] = lo
-            rows[i, 1] = hi
+                M[i, j] = 0.0 if m < 0.0 else m  # round-off of the limiter (a NaN stays, to be reported)
     return lost
 
 

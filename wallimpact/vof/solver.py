@@ -53,8 +53,8 @@ carried hydrostatically to the wall point; 0 where the stencil is dry.
 The step loop
 -------------
 Each step calls the Numba kernels of :mod:`wallimpact.vof.kernels`: damped pressure and
-momentum (face velocities and codes), velocity extension (u and v), two sweeps (each ending
-with the new volume fractions), the equation of state.  They visit only an active region around the
+momentum (face velocities and codes), velocity extension (u and v), two sweeps each
+followed by the volume fractions, the equation of state.  They visit only an active region around the
 liquid, one range of j per row i of cells (the liquid occupies a fraction of the domain: at
 dx = 0.01 m in the paper scene 20,000 of 76,540 cells at the start, 25,000 at t = 0.1 s, when
 its bounding box has grown to 63,000 by the jet up the wall); see :meth:`VOFSolver.advance` for
@@ -371,8 +371,9 @@ class VOFSolver:
         for axis in order:
             vel, aper = (tu, g.au) if axis == 0 else (tv, g.av)
             self.escaped_mass += K.sweep(self.F, self.M, g.vol_c, vel, aper, g.vol, g.nbr, dt, self.dx, axis,
-                                         self._fluxm, self._rows, self._ratio, self.rho0, self.rho_min, self.held,
-                                         self._ext, self._split)
+                                         self._fluxm, self._rows, self._ratio, self._split)
+            K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._rows,
+                              self._ext, self._split)
         t3 = time.perf_counter()
         self._err, bad = self._state()
         t4 = time.perf_counter()
