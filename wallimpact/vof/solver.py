@@ -53,8 +53,8 @@ carried hydrostatically to the wall point; 0 where the stencil is dry.
 The step loop
 -------------
 Each step calls the Numba kernels of :mod:`wallimpact.vof.kernels`: damped pressure and
-momentum (face velocities and codes), velocity extension (u and v), two sweeps each
-followed by the volume fractions, the equation of state.  They visit only an active region around the
+momentum (face velocities and codes), velocity extension (u and v), two sweeps each followed
+by the volume fractions, the equation of state.  They visit only an active region around the
 liquid, one range of j per row i of cells (the liquid occupies a fraction of the domain: at
 dx = 0.01 m in the paper scene 20,000 of 76,540 cells at the start, 25,000 at t = 0.1 s, when
 its bounding box has grown to 63,000 by the jet up the wall); see :meth:`VOFSolver.advance` for
