@@ -36,7 +36,7 @@ study:
     - {angle_deg: 0, v0: 6}
     - {angle_deg: -45, v0: 6}
   refine:
-    sph.d0: [0.04, 0.02, 0.01]
+    sph.d0: [0.04, 0.02, 0.01, 0.005]
     vof.dx: [0.04, 0.02, 0.01, 0.005]
   vary:
     fluid.c0: [60, 240, 1400]
@@ -45,3 +45,4 @@ study:
     scene.gap: [0.04]
     scene.length: [1.0, 2.0]
     fidelity: [smoke, standard]
+    vof.fidelity: [paper]

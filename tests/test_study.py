@@ -41,12 +41,27 @@ def test_expand_study_one_choice_at_a_time_and_shared_cases_run_once():
     assert cfg.fluid.c0 == 60.0  # the rest of the base (the smoke preset) is kept
 
 
+def test_a_preset_varied_for_one_solver_only():
+    tree = json.loads(json.dumps(TINY_STUDY))
+    tree["study"]["vary"] = {"vof.fidelity": ["standard"], "fidelity": ["fast"]}
+    _, cases, rows = expand_study(tree)
+    by_id = {c.id: c for c in cases}
+    presets = [r for r in rows if r.group == "fidelity"]
+    # every solver gets `fast`, only VOF gets `standard`; both in the one preset group
+    assert sorted((r.solver, r.value) for r in presets if r.scene == "a+0_v4") == \
+        [("sph", "fast"), ("vof", "fast"), ("vof", "standard")]
+    std = [by_id[r.case].config for r in presets if r.value == "standard"]
+    assert all(c.solver == "vof" and c.vof.dx == 0.01 and c.fluid.c0 == 240.0 for c in std)
+    assert all(c.run.t_end == 0.04 for c in std)  # the file's explicit keys still win over the preset
+
+
 @pytest.mark.parametrize("study, key", [
     ({"refine": {"sph.d0": [0.04, 0.02]}}, "study.refine.sph.d0"),
     ({"refine": {"scene.gap": [0.01, 0.02, 0.04]}}, "study.refine.scene.gap"),
     ({"vary": {"fluid.c0": [-1]}}, "study.vary.fluid.c0"),
     ({"scenes": [{"angle_deg": 60}]}, "study.scenes[0]"),
     ({"bogus": 1}, "study.bogus"),
+    ({"vary": {"vof.fidelity": ["best"]}}, "study.vary.vof.fidelity"),
 ])
 def test_bad_study_sections_are_one_line_naming_the_key(study, key):
     tree = json.loads(json.dumps(TINY_STUDY))
@@ -166,3 +181,31 @@ def test_uncertainty_of_a_level_in_two_triplets_comes_from_the_finer_one(tmp_pat
         pd.DataFrame(order).to_csv(path, index=False)
         out = attach_uncertainty(cases, path)
         np.testing.assert_array_equal(out.gci_impulse.to_numpy(), [0.03, 0.2])
+
+
+def test_preset_choice_is_the_cheapest_within_tolerance_of_the_paper_run_on_every_scene():
+    """A brute-force reference: rows with known ratios to the paper preset's values."""
+    from wallimpact.study import PRESET_QUANTITIES, QUANTITIES, preset_choice
+    rows = []
+    # (preset, cpu s, ratio to the paper value on scene 1, on scene 2)
+    for preset, cpu, r1, r2 in [("paper", 900.0, 1.0, 1.0), ("standard", 80.0, 1.04, 0.97),
+                                ("fast", 20.0, 1.02, 1.06), ("smoke", 1.0, 1.5, 0.5)]:
+        for scene, r in (("s1", r1), ("s2", r2)):
+            row = {"solver": "vof", "scene": scene, "group": "fidelity", "value": preset, "complete": True,
+                   "cpu_time_s": cpu}
+            for short in QUANTITIES.values():
+                row[f"err_vs_paper_{short}"] = r - 1.0
+            rows.append(row)
+    df = pd.DataFrame(rows)
+    pc = preset_choice(df, tol=0.05)["vof"]
+    assert pc["presets"]["fast"]["max_abs_err_vs_paper_impulse"] == pytest.approx(0.06)
+    assert pc["presets"]["standard"]["within_tol"] and not pc["presets"]["fast"]["within_tol"]
+    assert not pc["presets"]["paper"]["within_tol"]  # the reference does not choose itself
+    assert pc["cheapest_within_tolerance"] == "standard"
+    assert set(pc["quantities"]) == set(PRESET_QUANTITIES)
+    # one quantity out of tolerance on one scene is enough to rule a preset out
+    df.loc[(df.value == "standard") & (df.scene == "s2"), "err_vs_paper_quasi_static_scaled"] = 0.08
+    assert preset_choice(df, tol=0.05)["vof"]["cheapest_within_tolerance"] is None
+    # a preset whose scenes lack a paper run cannot be judged
+    df2 = df[~((df.value == "paper") & (df.scene == "s2"))]
+    assert preset_choice(df2, tol=0.2)["vof"]["presets"]["fast"]["within_tol"] is False

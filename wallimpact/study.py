@@ -16,12 +16,17 @@ A study config is an ordinary config (the *base*: scene, fluid, solvers' setting
         sph.cfl: [0.125]
         scene.gap: [0.01, 0.04]
         scene.length: [2.0]
+        fidelity: [smoke]          # a preset, for every solver
+        vof.fidelity: [paper]      # a preset for one solver only (<solver>.fidelity)
 
 For every scene and solver it runs the base, each level of that solver's ladder, and each
 variation (a key of the other solver's section is not varied for this one).  Cases that
 resolve to the same config are run once.  The *reference* of a scene and solver is its
 finest ladder level, the most accurate run of that scene; every run's error is measured
-against it.  Cases are stored and resumed as a sweep's are (``<out>/<name>/cases``).
+against it.  Where the paper preset ran for a scene and solver, every run of it also has
+its error against that paper-resolution result (``err_vs_paper_*``), and the summary names
+the cheapest preset within 5% of it on every scene (:func:`preset_choice`).  Cases are
+stored and resumed as a sweep's are (``<out>/<name>/cases``).
 
 The report (:func:`study_report`, from the HDF5 files alone) writes under ``<out>/<name>``:
 ``study.csv`` (one row a run: settings, cost, values, errors), ``gci.csv`` (the Grid
@@ -181,8 +186,9 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
                 section = key.split(".")[0]
                 if section in SOLVERS and section != solver:
                     continue
+                preset = key == "fidelity" or key == f"{solver}.fidelity"
                 for v in values:
-                    if key == "fidelity":
+                    if preset:
                         # a preset: applied to the file as written (its explicit keys still win)
                         tt = copy.deepcopy(raw)
                         tt.update(fidelity=v, solver=solver)
@@ -191,7 +197,8 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
                     else:
                         tt = copy.deepcopy(t)
                         _set_dotted(tt, key, v)
-                    add(tt, solver, label, angle, v0, key, key, v, f"study.vary.{key}")
+                    row_key = "fidelity" if preset else key  # one preset group for both spellings
+                    add(tt, solver, label, angle, v0, row_key, row_key, v, f"study.vary.{key}")
     return name, list(cases.values()), rows
 
 
@@ -270,7 +277,51 @@ def load_study(root: str | Path) -> pd.DataFrame:
         for q, short in QUANTITIES.items():
             if ref[q] and np.isfinite(ref[q]):
                 df.loc[g.index, f"err_{short}"] = g[q] / ref[q] - 1.0
+    # Errors against the paper-resolution result, where the study ran the paper preset for the
+    # scene and solver (the issue's criterion for the default preset; see preset_choice).
+    for q in QUANTITIES:
+        df[f"err_vs_paper_{QUANTITIES[q]}"] = np.nan
+    for _, g in df.groupby(["solver", "scene"]):
+        paper = g[(g.group == "fidelity") & (g.value == "paper") & g.complete]
+        if paper.empty:
+            continue
+        ref = paper.iloc[0]
+        for q, short in QUANTITIES.items():
+            if ref[q] and np.isfinite(ref[q]):
+                df.loc[g.index, f"err_vs_paper_{short}"] = g[q] / ref[q] - 1.0
     return df
+
+
+PRESET_QUANTITIES = ("peak_force", "impulse", "quasi_static_scaled")  # what Table 1 and Figure 7 report
+
+
+def preset_choice(df: pd.DataFrame, tol: float = 0.05) -> dict:
+    """Per solver: each preset's median cost and its largest |error| over the study's scenes
+    against the paper preset's run of the same scene (``err_vs_paper_*``), and the cheapest
+    preset within ``tol`` on every scene for each of PRESET_QUANTITIES (None if none is, or if
+    the paper preset was not run on every scene where the preset was).  The peak pressure is
+    listed but not part of the criterion: the instantaneous peak does not converge with
+    resolution in either solver (see the GCI table)."""
+    out = {}
+    for solver, g in df[df.complete & (df.group == "fidelity")].groupby("solver"):
+        scenes_paper = set(g[g.value == "paper"].scene)
+        presets = {}
+        for preset, h in g.groupby("value"):
+            entry = {"n_scenes": int(h.scene.nunique()), "n_scenes_with_paper": int(len(set(h.scene) & scenes_paper)),
+                     "median_cpu_time_s": float(h.cpu_time_s.median())}
+            for short in (*PRESET_QUANTITIES, "peak_pressure"):
+                e = np.abs(h[f"err_vs_paper_{short}"].to_numpy(float))
+                entry[f"max_abs_err_vs_paper_{short}"] = float(np.nanmax(e)) if np.isfinite(e).any() else None
+                entry[f"median_abs_err_vs_paper_{short}"] = float(np.nanmedian(e)) if np.isfinite(e).any() else None
+            entry["within_tol"] = bool(
+                preset != "paper" and entry["n_scenes_with_paper"] == entry["n_scenes"] and all(
+                    entry[f"max_abs_err_vs_paper_{s}"] is not None and entry[f"max_abs_err_vs_paper_{s}"] <= tol
+                    for s in PRESET_QUANTITIES))
+            presets[str(preset)] = entry
+        ok = [(v["median_cpu_time_s"], k) for k, v in presets.items() if v["within_tol"]]
+        out[solver] = {"tolerance": tol, "quantities": list(PRESET_QUANTITIES), "presets": presets,
+                       "cheapest_within_tolerance": min(ok)[1] if ok else None}
+    return out
 
 
 def gci_table(df: pd.DataFrame) -> pd.DataFrame:
@@ -446,10 +497,15 @@ def study_report(root: str | Path, echo=print) -> dict:
     summary = {"n_rows": int(len(df)), "n_cases": int(df.case.nunique()),
                "n_complete": int(df[df.complete].case.nunique()), "plots": plots,
                "cost_s": float(df.drop_duplicates("case").wall_time_s.sum(skipna=True)),
-               "settings": _settings_summary(df), "end_time_rule": _rule_summary(etr)}
+               "settings": _settings_summary(df), "presets_against_paper": preset_choice(df),
+               "end_time_rule": _rule_summary(etr)}
     _atomic_write(root / "study_summary.json", json.dumps(summary, indent=2, default=float))
     echo(f"study {root.name}: {summary['n_complete']} of {summary['n_cases']} cases complete; "
          f"wrote study.csv, gci.csv, end_time_rule.csv, {', '.join(plots)}")
+    for solver, pc in summary["presets_against_paper"].items():
+        if "paper" in pc["presets"]:
+            echo(f"  {solver}: cheapest preset within {pc['tolerance']:.0%} of the paper preset on every scene "
+                 f"({', '.join(pc['quantities'])}): {pc['cheapest_within_tolerance'] or 'none'}")
     return summary
 
 
@@ -479,4 +535,5 @@ def _rule_summary(etr: pd.DataFrame) -> list:
     return out
 
 
-__all__ = ["expand_study", "run_study", "study_report", "load_study", "gci_table", "evaluate_end_time_rule"]
+__all__ = ["expand_study", "run_study", "study_report", "load_study", "gci_table", "preset_choice",
+           "evaluate_end_time_rule"]
