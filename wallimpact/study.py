@@ -456,6 +456,9 @@ def _plot_convergence(df: pd.DataFrame, gt: pd.DataFrame, solver: str, path: Pat
             ax.semilogx(s.value.astype(float), s[q] / 1e3, "o-", label=label)
         ax.set_xlabel(f"{g.key.iloc[0]} [m]")
         ax.set_ylabel(f"{short.replace('_', ' ')} [k{'Pa' if 'pa' in q else 'N/m' if 'force' in q else 'N s/m'}]")
+        levels = sorted(g.value.astype(float).unique())
+        ax.set_xticks(levels, [f"{v:g}" for v in levels])  # the ladder itself, not log-axis minor labels
+        ax.minorticks_off()
         ax.invert_xaxis()
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=6)
