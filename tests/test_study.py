@@ -209,3 +209,27 @@ def test_preset_choice_is_the_cheapest_within_tolerance_of_the_paper_run_on_ever
     # a preset whose scenes lack a paper run cannot be judged
     df2 = df[~((df.value == "paper") & (df.scene == "s2"))]
     assert preset_choice(df2, tol=0.2)["vof"]["presets"]["fast"]["within_tol"] is False
+
+
+def test_only_runs_the_matching_cases_and_the_plan_stays_whole(tmp_path):
+    import yaml
+    from click.testing import CliRunner
+
+    from wallimpact.cli import main
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(yaml.safe_dump(TINY_STUDY))
+    out = tmp_path / "out"
+    r = CliRunner().invoke(main, ["study", str(cfg), "--out", str(out), "--jobs", "1", "--only", "nothing_*"])
+    assert r.exit_code == 2 and r.output.strip().startswith("error: --only: 'nothing_*' is not allowed")
+    assert len(r.output.strip().splitlines()) == 1 and not out.exists()  # refused before anything is written
+    r = CliRunner().invoke(main, ["study", str(cfg), "--out", str(out), "--jobs", "1", "--no-report",
+                                  "--only", "vof_a+0_v4_*"])
+    assert r.exit_code == 0, r.output
+    _, cases, rows = expand_study(TINY_STUDY)
+    ran = sorted(p.stem for p in (out / "tiny" / "cases").glob("*.h5"))
+    assert ran == sorted(c.id for c in cases if c.id.startswith("vof_a+0_v4_")) and len(ran) == 4
+    plan = json.loads((out / "tiny" / "study_plan.json").read_text())
+    assert len(plan["rows"]) == len(rows)  # the whole study's plan, not the selection's
+    assert f"4 of {len(cases)} cases complete, 0 failed, {len(cases) - 4} not selected" in r.output
+    summary = study_report(out / "tiny", echo=lambda m: None)  # a partial study reports what it has
+    assert summary["n_complete"] == 4 and summary["n_cases"] == len(cases)

@@ -24,6 +24,10 @@ def _fail(message: str, code: int, as_json: bool = False, **extra):
     sys.exit(code)
 
 
+ONLY_OPTION = click.option(
+    "--only", multiple=True, metavar="GLOB",
+    help="Run only the cases whose id matches this pattern (repeatable, e.g. 'vof_a+45_*'); the others are "
+         "left as they are and the report still covers them all.")
 FIDELITY_OPTION = click.option(
     "--fidelity", type=click.Choice(list(FIDELITY)), default=None,
     help="Preset of resolution, c0 and sampling (see the README); explicit keys override it.")
@@ -46,7 +50,7 @@ def build_config(config_file, solver, angle, v0, sets, fidelity=None):
 
 
 def _run_batch(kind, runner, report, config_file, out_dir, jobs, force, executor, scheduler, sets, no_report,
-               fidelity):
+               fidelity, only=()):
     """The body of ``sweep`` and ``study``: validate, run the cases (resumable), report, exit status."""
     if jobs is not None and jobs < 1:
         _fail(f"--jobs: {jobs} is not allowed; expected an integer >= 1", EXIT_BAD_INPUT)
@@ -56,15 +60,16 @@ def _run_batch(kind, runner, report, config_file, out_dir, jobs, force, executor
         if fidelity is not None:
             overrides["fidelity"] = fidelity
         status = runner(tree, out=out_dir, jobs=jobs, force=force, executor=executor, scheduler=scheduler,
-                        overrides=overrides, echo=lambda m: click.echo(m, err=True))
+                        overrides=overrides, echo=lambda m: click.echo(m, err=True), only=tuple(only))
     except ConfigError as exc:
         _fail(str(exc), EXIT_BAD_INPUT)
     except KeyboardInterrupt:
         _fail("interrupted; complete cases are kept, run the same command again to resume", 130)
     if status["n_complete"] and not no_report:
         report(status["root"])
+    not_run = f", {status['n_not_run']} not selected" if status.get("n_not_run") else ""
     click.echo(f"{kind} {status['name']}: {status['n_complete']} of {status['n_cases']} cases complete, "
-               f"{status['n_failed']} failed; results in {status['root']}")
+               f"{status['n_failed']} failed{not_run}; results in {status['root']}")
     sys.exit(0 if status["n_failed"] == 0 else 1)
 
 
@@ -149,7 +154,8 @@ def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads, fidelit
               type=click.Choice(list(DEFINITIONS)), help="Peak (sensor model) compared with the paper.")
 @click.option("--no-report", is_flag=True, help="Run the cases only; no Table 1 report.")
 @FIDELITY_OPTION
-def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definition, no_report, fidelity):
+@ONLY_OPTION
+def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definition, no_report, fidelity, only):
     """Run every case of a config's sweep: section (resumable), then the report.
 
     Example:  wallimpact sweep configs/table1.yaml --jobs 2
@@ -157,7 +163,7 @@ def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definiti
     from .report import make_report
     from .sweep import run_sweep
     _run_batch("sweep", run_sweep, lambda root: make_report(root, definition=definition, echo=click.echo),
-               config_file, out_dir, jobs, force, executor, scheduler, sets, no_report, fidelity)
+               config_file, out_dir, jobs, force, executor, scheduler, sets, no_report, fidelity, only)
 
 
 @main.command()
@@ -171,7 +177,8 @@ def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, definiti
 @click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE", help="Override a key of the base.")
 @click.option("--no-report", is_flag=True, help="Run the cases only; no study report.")
 @FIDELITY_OPTION
-def study(config_file, out_dir, jobs, force, executor, scheduler, sets, no_report, fidelity):
+@ONLY_OPTION
+def study(config_file, out_dir, jobs, force, executor, scheduler, sets, no_report, fidelity, only):
     """Measure the speed-accuracy trade: one numerical choice varied at a time (resumable),
     then the study report (tables, GCI, Pareto and convergence plots).
 
@@ -179,7 +186,7 @@ def study(config_file, out_dir, jobs, force, executor, scheduler, sets, no_repor
     """
     from .study import run_study, study_report
     _run_batch("study", run_study, lambda root: study_report(root, echo=click.echo),
-               config_file, out_dir, jobs, force, executor, scheduler, sets, no_report, fidelity)
+               config_file, out_dir, jobs, force, executor, scheduler, sets, no_report, fidelity, only)
 
 
 @main.command()

@@ -53,7 +53,7 @@ import pandas as pd
 from .config import SOLVERS, ConfigError, _set_dotted, resolve
 from .probes import StopRule, quasi_static_peak
 from .report import _atomic_csv
-from .sweep import Case, run_cases
+from .sweep import Case, run_cases, select_cases
 from .uncertainty import gci
 
 QUANTITIES = {  # summary key -> short name used in the tables
@@ -212,14 +212,17 @@ def _align_probes(tree: dict, solver: str, key: str, value: float):
 
 def run_study(tree: dict, out: str | Path = "results", jobs: int | None = None, force: bool = False,
               executor: str = "local", scheduler: str | None = None, overrides: dict | None = None,
-              progress: bool | None = None, echo=print) -> dict:
-    """Run every case of the study that is not complete; write the plan beside the cases."""
+              progress: bool | None = None, echo=print, only: tuple[str, ...] = ()) -> dict:
+    """Run every case of the study that is not complete (or only those whose id matches one of
+    the glob patterns ``only``: the plan, and so the report, is still the whole study's);
+    write the plan beside the cases."""
     name, cases, rows = expand_study(tree, overrides)
+    select_cases(cases, only)  # a pattern matching nothing is refused before anything is written
     root = Path(out) / name
     root.mkdir(parents=True, exist_ok=True)
     _atomic_write(root / PLAN_FILE, json.dumps({"name": name, "rows": [r.__dict__ for r in rows]}, indent=1))
     return run_cases(name, cases, out=out, jobs=jobs, force=force, executor=executor, scheduler=scheduler,
-                     progress=progress, echo=echo, kind="study")
+                     progress=progress, echo=echo, kind="study", only=only)
 
 
 def _atomic_write(path: Path, text: str):

@@ -16,6 +16,7 @@ never knows it is part of a sweep.
 from __future__ import annotations
 
 import copy
+import fnmatch
 import itertools
 import json
 import math
@@ -197,17 +198,33 @@ def _alive(pid: int) -> bool:
 
 def run_sweep(tree: dict, out: str | Path = "results", jobs: int | None = None, force: bool = False,
               executor: str = "local", scheduler: str | None = None, overrides: dict | None = None,
-              progress: bool | None = None, echo=print) -> dict:
-    """Run every case of a sweep that is not already complete; return the sweep's status."""
+              progress: bool | None = None, echo=print, only: tuple[str, ...] = ()) -> dict:
+    """Run every case of a sweep that is not already complete (or only those whose id matches
+    one of the glob patterns ``only``); return the sweep's status."""
     name, cases = expand(tree, overrides)
     return run_cases(name, cases, out=out, jobs=jobs, force=force, executor=executor, scheduler=scheduler,
-                     progress=progress, echo=echo)
+                     progress=progress, echo=echo, only=only)
+
+
+def select_cases(cases: list[Case], only: tuple[str, ...] = ()) -> list[Case]:
+    """The cases whose id matches one of the glob patterns ``only`` (all of them if none is
+    given); a pattern that matches no case is an error naming it."""
+    if not only:
+        return list(cases)
+    for pat in only:
+        if not isinstance(pat, str) or not any(fnmatch.fnmatchcase(c.id, pat) for c in cases):
+            example = cases[0].id if cases else "none"
+            raise ConfigError(f"--only: {pat!r} is not allowed; it matches no case (case ids look like {example!r})")
+    return [c for c in cases if any(fnmatch.fnmatchcase(c.id, p) for p in only)]
 
 
 def run_cases(name: str, cases: list[Case], out: str | Path = "results", jobs: int | None = None,
               force: bool = False, executor: str = "local", scheduler: str | None = None,
-              progress: bool | None = None, echo=print, kind: str = "sweep") -> dict:
-    """Run the cases (results in <out>/<name>/cases/<id>.h5) that are not already complete."""
+              progress: bool | None = None, echo=print, kind: str = "sweep", only: tuple[str, ...] = ()) -> dict:
+    """Run the cases (results in <out>/<name>/cases/<id>.h5) that are not already complete;
+    with ``only`` (glob patterns of case ids), just the matching ones: the others are left as
+    they are, and the status counts them as complete or not run."""
+    selected = {c.id for c in select_cases(cases, only)}
     root = prepare_dir(Path(out), name)
     log = SweepLog(root / "sweep.log")
     cores = os.cpu_count() or 1
@@ -216,15 +233,18 @@ def run_cases(name: str, cases: list[Case], out: str | Path = "results", jobs: i
     env_threads = os.environ.get("NUMBA_NUM_THREADS", "")
     if env_threads.isdigit() and int(env_threads) > 0:
         threads = min(threads, int(env_threads))
-    todo, skipped = [], []
+    todo, skipped, not_run = [], [], []
     for case in cases:
         path = root / "cases" / f"{case.id}.h5"
-        if not force and is_complete(path, case.hash):
+        if case.id not in selected:
+            (skipped if is_complete(path, case.hash) else not_run).append(case.id)
+        elif not force and is_complete(path, case.hash):
             skipped.append(case.id)
         else:
             todo.append((case, path))
-    echo(f"{kind} {name}: {len(cases)} cases, {len(skipped)} already complete, {len(todo)} to run "
-         f"({executor}, {jobs} job(s) x {threads} thread(s))")
+    echo(f"{kind} {name}: {len(cases)} cases, {len(skipped)} already complete, {len(todo)} to run"
+         + (f", {len(not_run)} not selected by --only" if not_run else "")
+         + f" ({executor}, {jobs} job(s) x {threads} thread(s))")
     log.write(event="start", name=name, cases=len(cases), skipped=len(skipped), to_run=len(todo), executor=executor,
               jobs=jobs, threads=threads)
     results = {cid: {"status": "complete", "skipped": True} for cid in skipped}
@@ -257,8 +277,9 @@ def run_cases(name: str, cases: list[Case], out: str | Path = "results", jobs: i
         raise
     bar.close()
     failed = {cid: r["error"] for cid, r in results.items() if r["status"] != "complete"}
-    status = {"name": name, "n_cases": len(cases), "n_complete": len(cases) - len(failed), "n_failed": len(failed),
-              "n_skipped": len(skipped), "failed": failed, "root": str(root)}
+    n_complete = sum(r["status"] == "complete" for r in results.values())
+    status = {"name": name, "n_cases": len(cases), "n_complete": n_complete, "n_failed": len(failed),
+              "n_skipped": len(skipped), "n_not_run": len(not_run), "failed": failed, "root": str(root)}
     _write_json(root / "sweep_status.json", status)
     log.write(event="end", complete=status["n_complete"], failed=status["n_failed"])
     return status
