@@ -62,3 +62,33 @@ def test_linear_fit_exact_line():
     x = np.arange(-45, 50, 5.0)
     slope, r2 = linear_fit(x, 3.0 - 2.0 * x)
     assert abs(slope + 2.0) < 1e-12 and abs(r2 - 1.0) < 1e-12
+
+
+def test_quasi_static_scaled_filters_a_collapse_pulse_at_the_paper_sound_speed(tmp_path):
+    """At c0 = 1400 m/s, 10 h0/c0 is 3.6 ms; a 12 ms, 200 kPa pulse (the collapse of cavitated
+    liquid) on a slow 10 kPa load survives a 5 ms running median but not the 40 ms floor of
+    quasi_static_scaled, which keeps the load's top to 1% (the median of a window centred on a
+    smooth peak is the value a quarter window away: exp(-(10 ms / 100 ms)^2) = 0.990)."""
+    import h5py
+    import yaml
+
+    from wallimpact.report import QS_MIN_WINDOW_S, sensor_values
+    dt = 1e-4
+    t = np.arange(3000) * dt
+    load = 1e4 * np.exp(-((t - 0.15) / 0.1) ** 2)
+    p = np.repeat(load[:, None], 4, axis=1)
+    p[600:720, 2] += 2e5  # 12 ms at one point
+    for c0, window in ((1400.0, QS_MIN_WINDOW_S), (120.0, 10 * 0.5 / 120.0)):
+        cfg = {"scene": {"kind": "wall_impact", "h0": 0.5}, "fluid": {"c0": c0}, "probes": {"qs_window": 0.005},
+               "run": {"sample_dt": dt}}
+        path = tmp_path / f"c{c0:g}.h5"
+        with h5py.File(path, "w") as f:
+            f.attrs["config_yaml"] = yaml.safe_dump(cfg)
+            g = f.create_group("wall")
+            g["time"], g["pressure_mean"], g["pressure_instant"], g["s"] = t, p, p, np.arange(4) * 0.1
+        with h5py.File(path, "r") as f:
+            v = sensor_values(f)
+        assert v["qs_scaled_window_s"] == window
+        assert 0.985e4 < v["qs_scaled_pa"] <= 1e4
+    from wallimpact.probes import quasi_static_peak
+    assert quasi_static_peak(p, dt, 0.005)[0] > 2e5  # the probes.qs_window = 5 ms median keeps the pulse

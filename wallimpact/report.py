@@ -30,12 +30,18 @@ import yaml
 # reproduces the paper's Table 1 best (README, "The sensor question").
 FOOTPRINT_M = 0.05  # the footprint of the "footprint" sensor: 0.1 h0, a large pressure cell
 ACOUSTIC_PERIODS = 10.0  # the "quasi_static_scaled" window, in units of h0/c0
+# ... and never shorter than this [s]: at the paper's c0 = 1400 m/s (10 h0/c0 = 3.6 ms) the
+# load after the hammer carries pulses of 5-20 ms from the collapse of the cavitated liquid and
+# of the trapped void, which a shorter median keeps (measured on the VOF paper-preset runs:
+# README, "The sensor question"); at c0 = 120 m/s the 10 h0/c0 rule gives 42 ms anyway.
+QS_MIN_WINDOW_S = 0.04
 DEFINITIONS = {
     "quasi_static": ("quasi_static_peak_pa", "max of the probes.qs_window running median of each point's "
                      "interval-mean pressure: the load after the acoustic phase"),
     "quasi_static_scaled": ("qs_scaled_pa", f"as quasi_static, with the window at least {ACOUSTIC_PERIODS:g} h0/c0 "
-                            "long, so that the ringing of the acoustic phase (which lasts longer at a reduced "
-                            "c0) is filtered whatever the sound speed"),
+                            f"and {QS_MIN_WINDOW_S * 1e3:g} ms long, so that the ringing of the acoustic phase "
+                            "(which lasts longer at a reduced c0) and the collapse pulses of cavitated liquid and "
+                            "trapped voids (5-20 ms at c0 = 1400 m/s) are filtered whatever the sound speed"),
     "instantaneous": ("peak_pressure_pa", "max over wall points and every time step of the point pressure"),
     "sampled": ("sampled_peak_pa", "max of the point pressures seen only at the output instants "
                 "(every run.sample_dt), as a field dump read afterwards"),
@@ -64,7 +70,7 @@ def sensor_values(f: h5py.File) -> dict:
     dt = float(t[1] - t[0]) if len(t) > 1 else float(cfg["run"]["sample_dt"])
     window = float(cfg["probes"]["qs_window"])
     h0 = float(cfg["scene"]["h0"]) if cfg["scene"]["kind"] == "wall_impact" else 0.0
-    scaled = max(window, ACOUSTIC_PERIODS * h0 / float(cfg["fluid"]["c0"]))
+    scaled = max(window, ACOUSTIC_PERIODS * h0 / float(cfg["fluid"]["c0"]), QS_MIN_WINDOW_S)
     out = {"qs_scaled_pa": quasi_static_peak(p_mean, dt, scaled)[0], "qs_scaled_window_s": scaled,
            "sampled_peak_pa": float(np.nanmax(p_inst, initial=0.0))}
     n = max(1, int(round(window / dt)))
