@@ -76,7 +76,10 @@ GUARD_KEYS = ("max_density_error", "max_steps")
 # acoustic phase rings for several periods 4 h0/c0 of the block's depth, and at a reduced c0
 # a shorter window lets it into the "quasi-static" peak (measured, alpha = 0, v0 = 4 m/s,
 # c0 = 120 m/s: a 20 ms window gave SPH 63 kPa at t = 9 ms against the VOF solver's 32 kPa;
-# a 40 ms window gives 23.6 and 23.2 kPa, both in the run-up phase).
+# a 40 ms window gives 23.6 and 23.2 kPa, both in the run-up phase).  probes.qs_window is the
+# window of the raw ``quasi_static`` peak; the reports' default ``quasi_static_scaled`` uses at
+# least 40 ms whatever the preset (report.QS_MIN_WINDOW_S: at c0 = 1400 m/s the collapse pulses
+# of cavitated liquid last 5-20 ms).  Kept as they are, so that stored cases keep their hashes.
 FIDELITY: dict[str, dict[str, Any]] = {
     # The paper's resolution and sound speed (section 2 and 3): days of CPU for Table 1.
     "paper": {"sph.d0": 0.005, "vof.dx": 0.01, "fluid.c0": 1400.0, "probes.spacing": 0.005,
