@@ -27,7 +27,7 @@ table1: $(STAMP)
 table1-paper: $(STAMP)
 	$(BIN)/wallimpact sweep configs/table1_paper.yaml --out results
 
-## The speed-accuracy study of part 4 (about 2.5 h on 2 cores from nothing; resumable): results/tradeoff/.
+## The speed-accuracy study of part 4 (about 4.5 h on 2 cores from nothing; resumable): results/tradeoff/.
 study: $(STAMP)
 	$(BIN)/wallimpact study configs/tradeoff.yaml --out results
 
