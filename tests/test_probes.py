@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 
 from wallimpact import config as C
 from wallimpact import scene as S
@@ -65,3 +66,25 @@ def test_quasi_static_peak_filters_an_acoustic_spike():
     qs, k, j = quasi_static_peak((plateau + spike)[:, None], dt, 0.005)
     assert abs(qs - 1e4) / 1e4 < 1e-3
     assert abs(t[k] - 0.15) <= 0.0025  # anywhere within half a window of the top
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_quasi_static_peak_equals_filtering_every_point(seed):
+    """The pruned search gives exactly (value and index) the brute force: the running median
+    of every point, then the first maximum over (time, point).  Spiky points, quantised values
+    (ties), windows odd and even, longer than the series, and the peak at either end."""
+    from scipy.ndimage import median_filter
+    rng = np.random.default_rng(seed)
+    nt, npt = int(rng.integers(5, 400)), int(rng.integers(1, 60))
+    p = np.round(rng.gamma(2.0, 1e3, (nt, npt)), -2 if seed % 2 else 1)  # rounding: many ties
+    spikes = rng.random((nt, npt)) < 0.03
+    p[spikes] += 1e6  # hammer-like spikes, the pruning bound's worst case
+    if seed == 3:
+        p[-1, :] += 5e4  # the maximum at the end, where the filter pads with the end value
+    for n in (1, 2, 3, 8, 25, nt + 7):
+        if n < nt // 2:  # the tightest case: a point high for exactly ceil(n/2) samples, mid-series
+            p = p.copy()
+            p[nt // 2:nt // 2 + (n + 1) // 2, 0] = 9e4
+        ref = median_filter(p, size=(n, 1), mode="nearest") if n > 1 else p
+        k, j = np.unravel_index(int(np.argmax(ref)), ref.shape)
+        assert quasi_static_peak(p, 1e-3, n * 1e-3) == (float(ref[k, j]), int(k), int(j))

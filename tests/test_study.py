@@ -53,6 +53,13 @@ def test_a_preset_varied_for_one_solver_only():
     std = [by_id[r.case].config for r in presets if r.value == "standard"]
     assert all(c.solver == "vof" and c.vof.dx == 0.01 and c.fluid.c0 == 240.0 for c in std)
     assert all(c.run.t_end == 0.04 for c in std)  # the file's explicit keys still win over the preset
+    # each row names the preset its case is: the base's own (smoke here), the varied ones, else none
+    assert {r.preset for r in rows if r.group == "base"} == {"smoke"}
+    assert all(r.preset == r.value for r in presets)
+    assert {r.preset for r in rows if r.group not in ("base", "fidelity")} == {""}
+    custom = json.loads(json.dumps(tree))
+    custom.pop("fidelity")
+    assert {r.preset for r in expand_study(custom)[2] if r.group == "base"} == {""}  # no preset, none named
 
 
 @pytest.mark.parametrize("study, key", [
@@ -94,6 +101,19 @@ def test_tiny_study_end_to_end(tmp_path):
               "end_time_rule.csv", "study_summary.json"):
         assert (root / f).stat().st_size > 0
     assert summary["n_complete"] == 18
+    # The window table: at the runs' own probes.qs_window it is their recorded quasi-static peak,
+    # and its error is against the paper's Table 1 value of the counterpart method.
+    from wallimpact.report import paper_table
+    qw = pd.read_csv(root / "qs_windows.csv")
+    assert len(qw) == len(df) * 5 and set(qw.window_s) == {0.005, 0.01, 0.02, 0.04, 0.08}
+    from wallimpact.study import qs_window_table
+    own = qs_window_table(df, root, windows=(C.FIDELITY["smoke"]["probes.qs_window"],))
+    assert len(own) == len(df) and np.allclose(own.qs_peak_pa, df.quasi_static_peak_pa, rtol=1e-6)
+    t1 = paper_table()
+    f3d = t1[(t1.solver == "Flow3D") & (t1.v0_m_s == 4) & (t1.angle_deg == -45)].max_pressure_pa.item()
+    row = qw[(qw.solver == "vof") & (qw.scene == "a-45_v4")].iloc[0]
+    assert row.paper_pa == f3d and row.err_vs_table1 == pytest.approx(row.qs_peak_pa / f3d - 1.0)
+    assert set(summary["quasi_static_window_vs_table1"]) == {"sph", "vof"}
     # Resumable: a second run finds every case complete.
     again = run_study(TINY_STUDY, out=tmp_path, jobs=1, echo=lambda m: None)
     assert again["n_skipped"] == 18
@@ -192,7 +212,7 @@ def test_preset_choice_is_the_cheapest_within_tolerance_of_the_paper_run_on_ever
                                 ("fast", 20.0, 1.02, 1.06), ("smoke", 1.0, 1.5, 0.5)]:
         for scene, r in (("s1", r1), ("s2", r2)):
             row = {"solver": "vof", "scene": scene, "group": "fidelity", "value": preset, "complete": True,
-                   "cpu_time_s": cpu}
+                   "cpu_time_s": cpu, "case": f"{preset}_{scene}"}
             for short in QUANTITIES.values():
                 row[f"err_vs_paper_{short}"] = r - 1.0
             rows.append(row)
@@ -209,6 +229,19 @@ def test_preset_choice_is_the_cheapest_within_tolerance_of_the_paper_run_on_ever
     # a preset whose scenes lack a paper run cannot be judged
     df2 = df[~((df.value == "paper") & (df.scene == "s2"))]
     assert preset_choice(df2, tol=0.2)["vof"]["presets"]["fast"]["within_tol"] is False
+    # the study's base, when it is a preset, is judged with the varied ones (rows name their preset)
+    df3 = df.assign(preset=df.value.astype(str))
+    df3.loc[df3.preset == "fast", ["group", "value"]] = ["base", None]
+    df3.loc[(df3.preset == "standard") & (df3.scene == "s2"), "err_vs_paper_quasi_static_scaled"] = -0.03
+    for short in QUANTITIES.values():  # fast within 1% everywhere: now the cheapest within tolerance
+        df3.loc[df3.preset == "fast", f"err_vs_paper_{short}"] = 0.01
+    pc3 = preset_choice(df3, tol=0.05)["vof"]
+    assert set(pc3["presets"]) == {"paper", "standard", "fast", "smoke"}
+    assert pc3["cheapest_within_tolerance"] == "fast"
+    # the same case seen twice (as the base and as a varied preset) counts once in the cost
+    dup = pd.concat([df3, df3[df3.preset == "fast"].assign(group="fidelity", value="fast")])
+    assert preset_choice(dup, tol=0.05)["vof"]["presets"]["fast"]["median_cpu_time_s"] == 20.0
+    assert preset_choice(dup, tol=0.05)["vof"]["presets"]["fast"]["n_scenes"] == 2
 
 
 def test_only_runs_the_matching_cases_and_the_plan_stays_whole(tmp_path):

@@ -76,10 +76,27 @@ def quasi_static_peak(mean_pressure: np.ndarray, sample_dt: float, window: float
     if mean_pressure.size == 0:
         return 0.0, 0, 0
     n = max(1, int(round(window / sample_dt)))
-    smooth = median_filter(mean_pressure, size=(n,) + (1,) * (mean_pressure.ndim - 1), mode="nearest") \
-        if n > 1 else mean_pressure
-    k, j = np.unravel_index(int(np.argmax(smooth)), smooth.shape)
-    return float(smooth[k, j]), int(k), int(j)
+    p = mean_pressure.reshape(len(mean_pressure), -1)
+    if n == 1:
+        k, j = np.unravel_index(int(np.argmax(p)), p.shape)
+        return float(p[k, j]), int(k), int(j)
+    # Exact pruning (the answer is that of filtering every point): a window of n values (edges
+    # padded with the end values) has at least ceil(n/2) values >= its median, so a point whose
+    # median ever reaches m either has ceil(n/2) samples >= m or an end value >= m.  Points are
+    # filtered in decreasing order of that bound until it falls below the best median found.
+    nt = p.shape[0]
+    r = min(nt, (n + 1) // 2)
+    bound = np.maximum(np.partition(p, nt - r, axis=0)[nt - r], np.maximum(p[0], p[-1]))
+    best, bk, bj = -np.inf, 0, 0
+    for j in np.argsort(-bound, kind="stable"):
+        if bound[j] < best:
+            break
+        col = median_filter(p[:, j], size=n, mode="nearest")
+        k = int(np.argmax(col))
+        # the same tie-break as argmax over the whole (time, point) array: earliest time, then point
+        if col[k] > best or (col[k] == best and (k, j) < (bk, bj)):
+            best, bk, bj = float(col[k]), k, int(j)
+    return best, bk, bj
 
 
 class StopRule:

@@ -33,8 +33,9 @@ The report (:func:`study_report`, from the HDF5 files alone) writes under ``<out
 Convergence Index of each quantity from each three consecutive ladder levels, see
 :mod:`wallimpact.uncertainty`), ``pareto_<solver>.png`` (error against wall time),
 ``convergence_<solver>.png`` (each quantity against the resolution, with the observed
-order), ``end_time_rule.csv`` (what the end-time rule would have saved and changed) and
-``study_summary.json``.
+order), ``end_time_rule.csv`` (what the end-time rule would have saved and changed),
+``qs_windows.csv`` (the quasi-static peak of every run for time windows of 5-80 ms against
+the paper's Table 1: the sensor question's time window) and ``study_summary.json``.
 """
 
 from __future__ import annotations
@@ -80,6 +81,7 @@ class Run:
     group: str  # "base", "refine" or the varied key
     key: str  # the varied config key ("" for the base)
     value: float | str | None
+    preset: str = ""  # the fidelity preset the case is (the base's own, or the varied one); "" if none
 
 
 def _label(key: str, value) -> str:
@@ -136,6 +138,8 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
 
     base = resolve(tree, overrides)
     name = base.name
+    base_preset = base.as_dict().get("fidelity", "custom")
+    base_preset = "" if base_preset == "custom" else str(base_preset)
     raw = copy.deepcopy(tree)
     for k, v in (overrides or {}).items():
         if k != "fidelity":
@@ -145,7 +149,7 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
     rows: list[Run] = []
 
     def add(cfg_tree: dict, solver: str, scene: str, angle: float, v0: float, group: str, key: str, value,
-            where: str):
+            where: str, preset: str = ""):
         try:
             cfg = resolve(cfg_tree)
         except ConfigError as exc:
@@ -158,7 +162,7 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
                 cid += "x"
             by_hash[h] = cid
             cases[cid] = Case(cid, {"solver": solver, "scene": scene, key or "base": value}, cfg)
-        rows.append(Run(by_hash[h], solver, scene, angle, v0, group, key, value))
+        rows.append(Run(by_hash[h], solver, scene, angle, v0, group, key, value, preset))
 
     for i, sc in enumerate(scenes):
         if not isinstance(sc, dict):
@@ -174,7 +178,7 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
                 raise ConfigError(f"study.scenes[{i}]: {exc}") from None
             angle, v0 = cfg0.scene.angle_deg, cfg0.scene.v0
             label = _scene_label(angle, v0)
-            add(t, solver, label, angle, v0, "base", "", None, f"study.scenes[{i}]")
+            add(t, solver, label, angle, v0, "base", "", None, f"study.scenes[{i}]", base_preset)
             if solver in ladders:
                 key, values = ladders[solver]
                 for v in values:
@@ -198,7 +202,8 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
                         tt = copy.deepcopy(t)
                         _set_dotted(tt, key, v)
                     row_key = "fidelity" if preset else key  # one preset group for both spellings
-                    add(tt, solver, label, angle, v0, row_key, row_key, v, f"study.vary.{key}")
+                    add(tt, solver, label, angle, v0, row_key, row_key, v, f"study.vary.{key}",
+                        str(v) if preset else "")
     return name, list(cases.values()), rows
 
 
@@ -260,6 +265,8 @@ def load_study(root: str | Path) -> pd.DataFrame:
             cache[r["case"]] = _case_attrs(root / "cases" / f"{r['case']}.h5")
         a = cache[r["case"]] or {}
         row = dict(r)
+        if "preset" not in row:  # a plan written before rows named their preset: the varied ones only
+            row["preset"] = str(r["value"]) if r["group"] == "fidelity" else ""
         row["complete"] = bool(a)
         for c in cols:
             row[c] = a.get(c, np.nan)
@@ -285,7 +292,7 @@ def load_study(root: str | Path) -> pd.DataFrame:
     for q in QUANTITIES:
         df[f"err_vs_paper_{QUANTITIES[q]}"] = np.nan
     for _, g in df.groupby(["solver", "scene"]):
-        paper = g[(g.group == "fidelity") & (g.value == "paper") & g.complete]
+        paper = g[(g.preset == "paper") & g.complete]
         if paper.empty:
             continue
         ref = paper.iloc[0]
@@ -299,17 +306,23 @@ PRESET_QUANTITIES = ("peak_force", "impulse", "quasi_static_scaled")  # what Tab
 
 
 def preset_choice(df: pd.DataFrame, tol: float = 0.05) -> dict:
-    """Per solver: each preset's median cost and its largest |error| over the study's scenes
+    """Per solver: each preset the study ran (the base's, where the base is a preset, and the
+    varied ones) with its median cost and its largest |error| over the study's scenes
     against the paper preset's run of the same scene (``err_vs_paper_*``), and the cheapest
     preset within ``tol`` on every scene for each of PRESET_QUANTITIES (None if none is, or if
     the paper preset was not run on every scene where the preset was).  The peak pressure is
     listed but not part of the criterion: the instantaneous peak does not converge with
     resolution in either solver (see the GCI table)."""
     out = {}
-    for solver, g in df[df.complete & (df.group == "fidelity")].groupby("solver"):
-        scenes_paper = set(g[g.value == "paper"].scene)
+    if "preset" not in df:
+        df = df.assign(preset=np.where(df.group == "fidelity", df.value.astype(str), ""))
+    rows = df[df.complete & (df.preset != "")]
+    # a preset run twice in one scene (as the base and as a varied preset: one case) counts once
+    rows = rows.drop_duplicates(["solver", "preset", "scene", "case"])
+    for solver, g in rows.groupby("solver"):
+        scenes_paper = set(g[g.preset == "paper"].scene)
         presets = {}
-        for preset, h in g.groupby("value"):
+        for preset, h in g.groupby("preset"):
             entry = {"n_scenes": int(h.scene.nunique()), "n_scenes_with_paper": int(len(set(h.scene) & scenes_paper)),
                      "median_cpu_time_s": float(h.cpu_time_s.median())}
             for short in (*PRESET_QUANTITIES, "peak_pressure"):
@@ -385,6 +398,54 @@ def evaluate_end_time_rule(case_files, rules=((0.2, 0.05), (0.3, 0.05), (0.5, 0.
                 row[f"change_{q}"] = cut[q] / full[q] - 1.0 if full[q] else 0.0
             rows.append(row)
     return pd.DataFrame(rows)
+
+
+QS_WINDOWS_S = (0.005, 0.01, 0.02, 0.04, 0.08)  # the sensor question's time windows
+
+
+def qs_window_table(df: pd.DataFrame, root: Path, windows=QS_WINDOWS_S) -> pd.DataFrame:
+    """The sensor question's time window, on every complete case: the running-median
+    quasi-static peak (probes.quasi_static_peak of the interval-mean wall pressure) for each
+    window, against the paper's Table 1 value of the same scene from the paper's counterpart
+    method (SPH for sph, Flow3D for vof).  One row per study row and window, so that each
+    setting (c0 = 1400 m/s, the paper preset, ...) can be read off by itself."""
+    from .report import PAPER_SOLVER, paper_table
+    table = paper_table()
+    paper = {(s, float(v), float(a)): float(p) for s, v, a, p in
+             zip(table.solver, table.v0_m_s, table.angle_deg, table.max_pressure_pa)}
+    per_case = {}
+    for case in sorted(set(df[df.complete].case)):
+        try:
+            with h5py.File(root / "cases" / f"{case}.h5", "r") as f:
+                w = f["wall"]
+                p_mean = w["pressure_mean"][:]
+                cfg = _yaml(f.attrs["config_yaml"])
+        except (OSError, KeyError):
+            continue
+        dt = float(cfg["run"]["sample_dt"])  # as the recorder's own quasi-static peak
+        per_case[case] = (float(cfg["fluid"]["c0"]), [quasi_static_peak(p_mean, dt, win)[0] for win in windows])
+    rows = []
+    for r in df[df.complete & df.case.isin(list(per_case))].itertuples():
+        c0, values = per_case[r.case]
+        ref = paper.get((PAPER_SOLVER[r.solver], float(r.v0), float(r.angle_deg)), np.nan)
+        for win, v in zip(windows, values):
+            rows.append({"case": r.case, "solver": r.solver, "scene": r.scene, "setting": r.setting,
+                         "angle_deg": r.angle_deg, "v0": r.v0, "c0": c0, "window_s": win, "qs_peak_pa": v,
+                         "paper_pa": ref, "err_vs_table1": v / ref - 1.0 if ref else np.nan})
+    return pd.DataFrame(rows, columns=["case", "solver", "scene", "setting", "angle_deg", "v0", "c0", "window_s",
+                                       "qs_peak_pa", "paper_pa", "err_vs_table1"])
+
+
+def _window_summary(qw: pd.DataFrame) -> dict:
+    """Per solver and setting: the median and largest |error| against Table 1 of each window."""
+    out = {}
+    for (solver, setting), g in qw.groupby(["solver", "setting"]):
+        entry = out.setdefault(solver, {})[setting] = {"n_scenes": int(g.scene.nunique())}
+        for win, h in g.groupby("window_s"):
+            e = np.abs(h.err_vs_table1.to_numpy(float))
+            entry[f"{win * 1e3:g}ms"] = {"median_abs_err": float(np.nanmedian(e)) if np.isfinite(e).any() else None,
+                                         "max_abs_err": float(np.nanmax(e)) if np.isfinite(e).any() else None}
+    return out
 
 
 def _yaml(text):
@@ -500,14 +561,16 @@ def study_report(root: str | Path, echo=print) -> dict:
     files = sorted({root / "cases" / f"{c}.h5" for c in df[df.complete].case})
     etr = evaluate_end_time_rule(files)
     _atomic_csv(etr, root / "end_time_rule.csv", index=False)
+    qw = qs_window_table(df, root)
+    _atomic_csv(qw, root / "qs_windows.csv", index=False)
     summary = {"n_rows": int(len(df)), "n_cases": int(df.case.nunique()),
                "n_complete": int(df[df.complete].case.nunique()), "plots": plots,
                "cost_s": float(df.drop_duplicates("case").wall_time_s.sum(skipna=True)),
                "settings": _settings_summary(df), "presets_against_paper": preset_choice(df),
-               "end_time_rule": _rule_summary(etr)}
+               "end_time_rule": _rule_summary(etr), "quasi_static_window_vs_table1": _window_summary(qw)}
     _atomic_write(root / "study_summary.json", json.dumps(summary, indent=2, default=float))
     echo(f"study {root.name}: {summary['n_complete']} of {summary['n_cases']} cases complete; "
-         f"wrote study.csv, gci.csv, end_time_rule.csv, {', '.join(plots)}")
+         f"wrote study.csv, gci.csv, end_time_rule.csv, qs_windows.csv, {', '.join(plots)}")
     for solver, pc in summary["presets_against_paper"].items():
         if "paper" in pc["presets"]:
             echo(f"  {solver}: cheapest preset within {pc['tolerance']:.0%} of the paper preset on every scene "
@@ -542,4 +605,4 @@ def _rule_summary(etr: pd.DataFrame) -> list:
 
 
 __all__ = ["expand_study", "run_study", "study_report", "load_study", "gci_table", "preset_choice",
-           "evaluate_end_time_rule"]
+           "evaluate_end_time_rule", "qs_window_table"]
