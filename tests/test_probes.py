@@ -68,23 +68,55 @@ def test_quasi_static_peak_filters_an_acoustic_spike():
     assert abs(t[k] - 0.15) <= 0.0025  # anywhere within half a window of the top
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_quasi_static_peak_equals_filtering_every_point(seed):
-    """The pruned search gives exactly (value and index) the brute force: the running median
-    of every point, then the first maximum over (time, point).  Spiky points, quantised values
-    (ties), windows odd and even, longer than the series, and the peak at either end."""
-    from scipy.ndimage import median_filter
+def _qs_brute_force(p, n):
+    """The definition written out: each point's running median at every centre whose window of
+    min(n, nt) samples lies inside the record, then the first maximum over (time, point)."""
+    nt = len(p)
+    n = min(n, nt)
+    med = np.array([[np.median(np.sort(p[k - n // 2:k - n // 2 + n, j])[n // 2:n // 2 + 1])
+                     for j in range(p.shape[1])] for k in range(n // 2, nt - n + n // 2 + 1)])
+    k, j = np.unravel_index(int(np.argmax(med)), med.shape)
+    return float(med[k, j]), int(k + n // 2), int(j)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_quasi_static_peak_equals_the_definition_written_out(seed):
+    """The pruned search gives exactly (value and index) the brute force of the definition:
+    the upper median of every whole window of every point, then the first maximum over
+    (time, point).  Spiky points, quantised values (ties), windows odd and even, longer than
+    the series, the maximum at the end of the record."""
     rng = np.random.default_rng(seed)
-    nt, npt = int(rng.integers(5, 400)), int(rng.integers(1, 60))
+    nt, npt = int(rng.integers(5, 120)), int(rng.integers(1, 30))
     p = np.round(rng.gamma(2.0, 1e3, (nt, npt)), -2 if seed % 2 else 1)  # rounding: many ties
     spikes = rng.random((nt, npt)) < 0.03
     p[spikes] += 1e6  # hammer-like spikes, the pruning bound's worst case
     if seed == 3:
-        p[-1, :] += 5e4  # the maximum at the end, where the filter pads with the end value
-    for n in (1, 2, 3, 8, 25, nt + 7):
+        p[-1, :] += 5e4  # the maximum at the end of the record
+    for n in (1, 2, 3, 8, 25, 2 * nt + 7):  # the last: a record shorter than half the window
         if n < nt // 2:  # the tightest case: a point high for exactly ceil(n/2) samples, mid-series
             p = p.copy()
             p[nt // 2:nt // 2 + (n + 1) // 2, 0] = 9e4
-        ref = median_filter(p, size=(n, 1), mode="nearest") if n > 1 else p
-        k, j = np.unravel_index(int(np.argmax(ref)), ref.shape)
-        assert quasi_static_peak(p, 1e-3, n * 1e-3) == (float(ref[k, j]), int(k), int(j))
+        assert quasi_static_peak(p, 1e-3, n * 1e-3) == _qs_brute_force(p, n)
+    # a tie between points: the later point's top comes first in time and must win
+    tie = np.array([[0, 5], [0, 5], [0, 0], [5, 0], [5, 0]], float)
+    assert quasi_static_peak(tie, 1.0, 3.0) == _qs_brute_force(tie, 3) == (5.0, 1, 1)
+
+
+def test_quasi_static_peak_ignores_a_pulse_under_way_when_the_record_ends():
+    """A 10 kPa load from 0.05 to 0.25 s, then a 100 kPa pulse in the last 5 ms of a 0.3 s
+    record: with a 40 ms window the pulse fills less than half of any whole window, so the
+    peak is the load (exactly: every window's median is a plateau sample).  Padding the end
+    with its last value would report the pulse."""
+    dt = 1e-3
+    t = (np.arange(300) + 0.5) * dt
+    p = np.where((t > 0.05) & (t < 0.25), 1e4, 0.0)
+    p[-5:] = 1e5
+    qs, k, _ = quasi_static_peak(p[:, None], dt, 0.04)
+    assert qs == 1e4 and 0.05 < t[k] < 0.25
+
+
+def test_quasi_static_peak_of_a_record_with_nan_is_nan():
+    p = np.ones((50, 3))
+    p[20, 2] = np.nan
+    qs, k, j = quasi_static_peak(p, 1e-3, 0.01)
+    assert np.isnan(qs) and (k, j) == (20, 2)

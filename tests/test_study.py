@@ -239,8 +239,9 @@ def test_preset_choice_is_the_cheapest_within_tolerance_of_the_paper_run_on_ever
     assert set(pc3["presets"]) == {"paper", "standard", "fast", "smoke"}
     assert pc3["cheapest_within_tolerance"] == "fast"
     # the same case seen twice (as the base and as a varied preset) counts once in the cost
-    dup = pd.concat([df3, df3[df3.preset == "fast"].assign(group="fidelity", value="fast")])
-    assert preset_choice(dup, tol=0.05)["vof"]["presets"]["fast"]["median_cpu_time_s"] == 20.0
+    df3.loc[df3.preset == "fast", "cpu_time_s"] = [10.0, 30.0]  # scenes s1, s2
+    dup = pd.concat([df3, df3[(df3.preset == "fast") & (df3.scene == "s1")].assign(group="fidelity", value="fast")])
+    assert preset_choice(dup, tol=0.05)["vof"]["presets"]["fast"]["median_cpu_time_s"] == 20.0  # not 10
     assert preset_choice(dup, tol=0.05)["vof"]["presets"]["fast"]["n_scenes"] == 2
 
 

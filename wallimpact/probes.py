@@ -72,30 +72,42 @@ def quasi_static_peak(mean_pressure: np.ndarray, sample_dt: float, window: float
     (0.1-0.3 s) unchanged; a running mean would instead smear a 2.8 MPa spike into a
     window-dependent value.  With a reduced c0 the acoustic phase lasts longer (h0/c0 =
     10 ms at 50 m/s), so the window must grow with it: see the README.
+
+    Only whole windows count: the median is taken where the window lies inside the record
+    (centres from n//2 to nt - n + n//2 for n = window/sample_dt samples, scipy's alignment),
+    never over padding.  Padding the ends with the end values (as ``mode="nearest"`` does)
+    would let a pulse under way when the run stops fill half the last window and pass as
+    quasi-static: it did in 9 of the 114 Table 1 cases (README, "The sensor question").  A
+    record shorter than the window is one window: the median of each point's whole record.
+    A record holding NaN gives NaN (at its first NaN): it is not a result.
     """
     if mean_pressure.size == 0:
         return 0.0, 0, 0
-    n = max(1, int(round(window / sample_dt)))
     p = mean_pressure.reshape(len(mean_pressure), -1)
+    if np.isnan(p).any():
+        k, j = np.unravel_index(int(np.argmax(np.isnan(p))), p.shape)
+        return float("nan"), int(k), int(j)
+    nt = p.shape[0]
+    n = min(nt, max(1, int(round(window / sample_dt))))
     if n == 1:
         k, j = np.unravel_index(int(np.argmax(p)), p.shape)
         return float(p[k, j]), int(k), int(j)
-    # Exact pruning (the answer is that of filtering every point): a window of n values (edges
-    # padded with the end values) has at least ceil(n/2) values >= its median, so a point whose
-    # median ever reaches m either has ceil(n/2) samples >= m or an end value >= m.  Points are
-    # filtered in decreasing order of that bound until it falls below the best median found.
-    nt = p.shape[0]
-    r = min(nt, (n + 1) // 2)
-    bound = np.maximum(np.partition(p, nt - r, axis=0)[nt - r], np.maximum(p[0], p[-1]))
+    lo, hi = n // 2, nt - n + n // 2 + 1  # the centres of the whole windows
+    # Exact pruning (the answer is that of filtering every point): a window of n samples has at
+    # least ceil(n/2) samples >= its median (scipy takes the upper one for even n), so a point's
+    # peak median is at most its ceil(n/2)-th largest sample.  Points are filtered in decreasing
+    # order of that bound until it falls below the best median found.
+    r = (n + 1) // 2
+    bound = np.partition(p, nt - r, axis=0)[nt - r]
     best, bk, bj = -np.inf, 0, 0
     for j in np.argsort(-bound, kind="stable"):
         if bound[j] < best:
             break
-        col = median_filter(p[:, j], size=n, mode="nearest")
+        col = median_filter(p[:, j], size=n, mode="nearest")[lo:hi]
         k = int(np.argmax(col))
         # the same tie-break as argmax over the whole (time, point) array: earliest time, then point
-        if col[k] > best or (col[k] == best and (k, j) < (bk, bj)):
-            best, bk, bj = float(col[k]), k, int(j)
+        if col[k] > best or (col[k] == best and (lo + k, j) < (bk, bj)):
+            best, bk, bj = float(col[k]), lo + k, int(j)
     return best, bk, bj
 
 

@@ -60,18 +60,22 @@ SENSOR_COLUMNS = [v[0] for k, v in DEFINITIONS.items() if k not in ("quasi_stati
 
 
 def sensor_values(f: h5py.File) -> dict:
-    """The peak of every sensor model of DEFINITIONS from an open case file's wall series."""
+    """The peak of every sensor model of DEFINITIONS from an open case file's wall series
+    (the quasi-static ones too: they are not read from the file's attributes)."""
     from .probes import quasi_static_peak
     cfg = yaml.safe_load(f.attrs["config_yaml"])
     w = f["wall"]
     t = w["time"][:]
     p_mean, p_inst = w["pressure_mean"][:], w["pressure_instant"][:]
     s = w["s"][:]
-    dt = float(t[1] - t[0]) if len(t) > 1 else float(cfg["run"]["sample_dt"])
+    dt = float(cfg["run"]["sample_dt"])  # the interval of the stored means, as the recorder's
     window = float(cfg["probes"]["qs_window"])
     h0 = float(cfg["scene"]["h0"]) if cfg["scene"]["kind"] == "wall_impact" else 0.0
     scaled = max(window, ACOUSTIC_PERIODS * h0 / float(cfg["fluid"]["c0"]), QS_MIN_WINDOW_S)
-    out = {"qs_scaled_pa": quasi_static_peak(p_mean, dt, scaled)[0], "qs_scaled_window_s": scaled,
+    # the raw quasi-static peak is recomputed as well, so that a report follows the current
+    # definition (probes.quasi_static_peak) whatever version of it wrote the file's attribute
+    out = {"quasi_static_peak_pa": quasi_static_peak(p_mean, dt, window)[0],
+           "qs_scaled_pa": quasi_static_peak(p_mean, dt, scaled)[0], "qs_scaled_window_s": scaled,
            "sampled_peak_pa": float(np.nanmax(p_inst, initial=0.0))}
     n = max(1, int(round(window / dt)))
     if len(t) >= 1:

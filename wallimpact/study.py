@@ -440,7 +440,8 @@ def _window_summary(qw: pd.DataFrame) -> dict:
     """Per solver and setting: the median and largest |error| against Table 1 of each window."""
     out = {}
     for (solver, setting), g in qw.groupby(["solver", "setting"]):
-        entry = out.setdefault(solver, {})[setting] = {"n_scenes": int(g.scene.nunique())}
+        # scenes with a Table 1 value (the others have no error to take a median of)
+        entry = out.setdefault(solver, {})[setting] = {"n_scenes": int(g[g.err_vs_table1.notna()].scene.nunique())}
         for win, h in g.groupby("window_s"):
             e = np.abs(h.err_vs_table1.to_numpy(float))
             entry[f"{win * 1e3:g}ms"] = {"median_abs_err": float(np.nanmedian(e)) if np.isfinite(e).any() else None,
