@@ -90,5 +90,26 @@ def test_quasi_static_scaled_filters_a_collapse_pulse_at_the_paper_sound_speed(t
             v = sensor_values(f)
         assert v["qs_scaled_window_s"] == window
         assert 0.985e4 < v["qs_scaled_pa"] <= 1e4
+        assert v["quasi_static_peak_pa"] > 2e5  # the raw definition (5 ms) from the series, not an attribute
     from wallimpact.probes import quasi_static_peak
     assert quasi_static_peak(p, dt, 0.005)[0] > 2e5  # the probes.qs_window = 5 ms median keeps the pulse
+
+
+def test_overall_sensor_error_is_the_median_over_the_cases():
+    """The summary's per-definition error is the median over all 114 cases of |ours/paper - 1|
+    (brute force on random ratios), not a median of per-group medians."""
+    from wallimpact.report import DEFINITIONS, overall_sensor_errors
+    rng = np.random.default_rng(7)
+    paper = paper_table()
+    rows, ratios = [], {}
+    for _, r in paper.iterrows():
+        row = {"solver": "sph" if r.solver == "SPH" else "vof", "v0": float(r.v0_m_s), "angle_deg": float(r.angle_deg)}
+        for name, (column, _) in DEFINITIONS.items():
+            k = rng.lognormal(0.0, 0.8 if row["solver"] == "sph" else 0.3)  # the solvers differ in spread
+            ratios.setdefault(name, []).append(k)
+            row[column] = k * r.max_pressure_pa
+        rows.append(row)
+    got = overall_sensor_errors(pd.DataFrame(rows))
+    for name in DEFINITIONS:
+        assert abs(got[name] - np.median(np.abs(np.array(ratios[name]) - 1.0))) < 1e-12
+    assert list(got.index) == sorted(got.index, key=lambda n: got[n])  # best first

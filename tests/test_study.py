@@ -114,6 +114,14 @@ def test_tiny_study_end_to_end(tmp_path):
     row = qw[(qw.solver == "vof") & (qw.scene == "a-45_v4")].iloc[0]
     assert row.paper_pa == f3d and row.err_vs_table1 == pytest.approx(row.qs_peak_pa / f3d - 1.0)
     assert set(summary["quasi_static_window_vs_table1"]) == {"sph", "vof"}
+    # The end-time replay: every rule once per case, grouped by the rule asked for (the smoke
+    # preset's 0.1 s window lengthens the hold each case used, not the rule it is listed under).
+    from wallimpact.study import END_TIME_RULES
+    etr = pd.read_csv(root / "end_time_rule.csv")
+    assert len(etr) == 18 * len(END_TIME_RULES) and etr.groupby("case").size().eq(len(END_TIME_RULES)).all()
+    assert set(zip(etr.stop_fraction, etr.stop_hold_s)) == set(END_TIME_RULES)
+    assert (etr.stop_hold_used_s >= etr.stop_hold_s).all() and (etr.stop_hold_used_s >= 0.1).all()
+    assert [(r["stop_fraction"], r["stop_hold_s"]) for r in summary["end_time_rule"]] == sorted(END_TIME_RULES)
     # Resumable: a second run finds every case complete.
     again = run_study(TINY_STUDY, out=tmp_path, jobs=1, echo=lambda m: None)
     assert again["n_skipped"] == 18

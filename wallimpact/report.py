@@ -183,6 +183,17 @@ def sensor_comparison(cases: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def overall_sensor_errors(cases: pd.DataFrame) -> pd.Series:
+    """Per definition, the median over all cases (both solvers) of |ours/paper - 1| against
+    the paper's same method, best first."""
+    out = {}
+    for name in DEFINITIONS:
+        err = np.abs(compare_with_paper(cases, name).ratio_to_paper_same_method.to_numpy(float) - 1.0)
+        if np.isfinite(err).any():
+            out[name] = float(np.nanmedian(err))
+    return pd.Series(out, dtype=float).sort_values()
+
+
 def _atomic_csv(df: pd.DataFrame, path: Path, **kw):
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     df.to_csv(tmp, **kw)
@@ -331,12 +342,16 @@ def make_report(root: str | Path, definition: str = DEFAULT_DEFINITION, echo=pri
     figure7(vs, root)
     sensors = sensor_comparison(cases)
     _atomic_csv(sensors, root / "sensor_definitions.csv", index=False)
-    overall = sensors.groupby("definition").median_abs_rel_diff_vs_paper.median().sort_values() \
-        if len(sensors) else pd.Series(dtype=float)
+    overall = overall_sensor_errors(cases)
+    # What the end-time rule would have saved and changed, replayed on the stored series.
+    from .study import evaluate_end_time_rule, rule_summary
+    etr = evaluate_end_time_rule(sorted(root / "cases" / f"{c}.h5" for c in cases.case))
+    _atomic_csv(etr, root / "end_time_rule.csv", index=False)
     summary = {"definition": definition, "definition_text": DEFINITIONS[definition][1],
                "n_cases": int(len(cases)), "agreement": agreement(vs),
                "sensor_definitions_median_abs_rel_diff_vs_paper": {k: float(v) for k, v in overall.items()},
-               "best_sensor_definition": str(overall.index[0]) if len(overall) else None}
+               "best_sensor_definition": str(overall.index[0]) if len(overall) else None,
+               "end_time_rule": rule_summary(etr)}
     _atomic_json(summary, root / "summary.json")
     echo(format_summary(summary))
     return summary

@@ -364,10 +364,15 @@ def gci_table(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def evaluate_end_time_rule(case_files, rules=((0.2, 0.05), (0.3, 0.05), (0.5, 0.05), (0.3, 0.1))) -> pd.DataFrame:
+END_TIME_RULES = ((0.2, 0.05), (0.2, 0.1), (0.3, 0.05), (0.3, 0.1), (0.5, 0.05))  # (fraction, hold [s])
+
+
+def evaluate_end_time_rule(case_files, rules=END_TIME_RULES) -> pd.DataFrame:
     """What each end-time rule (fraction, hold) would have done to each complete case, from its
     stored series: the stop time and the change of every quantity against the whole run.
-    Impulse is compared as the integral of the interval-mean force up to the stop."""
+    Impulse is compared as the integral of the interval-mean force up to the stop.  A run's
+    hold is at least its probes.qs_window (as run.stop_hold is): ``stop_hold_s`` is the rule's,
+    ``stop_hold_used_s`` what the case used."""
     rows = []
     for path in case_files:
         try:
@@ -392,7 +397,8 @@ def evaluate_end_time_rule(case_files, rules=((0.2, 0.05), (0.3, 0.05), (0.5, 0.
                     break
             cut = _quantities(p_max[:n], p_mean[:n], f_max[:n], f_mean[:n], dt, window)
             row = {"case": Path(path).stem, "solver": cfg.solver, "angle_deg": cfg.scene.angle_deg,
-                   "v0": cfg.scene.v0, "stop_fraction": frac, "stop_hold_s": max(hold, window),
+                   "v0": cfg.scene.v0, "stop_fraction": frac, "stop_hold_s": hold,
+                   "stop_hold_used_s": max(hold, window),
                    "t_full_s": len(t) * dt, "t_stop_s": n * dt, "time_saved_fraction": 1.0 - n / len(t)}
             for q in full:
                 row[f"change_{q}"] = cut[q] / full[q] - 1.0 if full[q] else 0.0
@@ -568,7 +574,7 @@ def study_report(root: str | Path, echo=print) -> dict:
                "n_complete": int(df[df.complete].case.nunique()), "plots": plots,
                "cost_s": float(df.drop_duplicates("case").wall_time_s.sum(skipna=True)),
                "settings": _settings_summary(df), "presets_against_paper": preset_choice(df),
-               "end_time_rule": _rule_summary(etr), "quasi_static_window_vs_table1": _window_summary(qw)}
+               "end_time_rule": rule_summary(etr), "quasi_static_window_vs_table1": _window_summary(qw)}
     _atomic_write(root / "study_summary.json", json.dumps(summary, indent=2, default=float))
     echo(f"study {root.name}: {summary['n_complete']} of {summary['n_cases']} cases complete; "
          f"wrote study.csv, gci.csv, end_time_rule.csv, qs_windows.csv, {', '.join(plots)}")
@@ -590,7 +596,8 @@ def _settings_summary(df: pd.DataFrame) -> dict:
     return out
 
 
-def _rule_summary(etr: pd.DataFrame) -> list:
+def rule_summary(etr: pd.DataFrame) -> list:
+    """Per rule: the cases, the simulated time saved in all, and how many changed each quantity."""
     out = []
     if etr.empty:
         return out
@@ -606,4 +613,4 @@ def _rule_summary(etr: pd.DataFrame) -> list:
 
 
 __all__ = ["expand_study", "run_study", "study_report", "load_study", "gci_table", "preset_choice",
-           "evaluate_end_time_rule", "qs_window_table"]
+           "evaluate_end_time_rule", "rule_summary", "qs_window_table"]
