@@ -220,7 +220,7 @@ def test_preset_choice_is_the_cheapest_within_tolerance_of_the_paper_run_on_ever
                                 ("fast", 20.0, 1.02, 1.06), ("smoke", 1.0, 1.5, 0.5)]:
         for scene, r in (("s1", r1), ("s2", r2)):
             row = {"solver": "vof", "scene": scene, "group": "fidelity", "value": preset, "complete": True,
-                   "cpu_time_s": cpu, "case": f"{preset}_{scene}"}
+                   "cpu_time_s": cpu, "case": f"{preset}_{scene}", "preset": preset}
             for short in QUANTITIES.values():
                 row[f"err_vs_paper_{short}"] = r - 1.0
             rows.append(row)

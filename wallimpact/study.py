@@ -314,9 +314,7 @@ def preset_choice(df: pd.DataFrame, tol: float = 0.05) -> dict:
     listed but not part of the criterion: the instantaneous peak does not converge with
     resolution in either solver (see the GCI table)."""
     out = {}
-    if "preset" not in df:
-        df = df.assign(preset=np.where(df.group == "fidelity", df.value.astype(str), ""))
-    rows = df[df.complete & (df.preset != "")]
+    rows = df[df.complete & (df.preset != "")]  # load_study names every row's preset
     # a preset run twice in one scene (as the base and as a varied preset: one case) counts once
     rows = rows.drop_duplicates(["solver", "preset", "scene", "case"])
     for solver, g in rows.groupby("solver"):
