@@ -5,7 +5,7 @@
 name: wall_impact
 # Which solver runs the scene. Allowed: one of sph, vof.
 solver: sph
-# A named preset of resolution, sound speed and sampling (see FIDELITY and the README); keys given explicitly (in the file or by --set) override it; custom: no preset. Allowed: one of custom, paper, standard, fast, smoke.
+# A named preset of resolution, sound speed and sampling (see FIDELITY and docs/study.md); keys given explicitly (in the file or by --set) override it; custom: no preset. Allowed: one of custom, paper, standard, fast, smoke.
 fidelity: custom
 
 scene:
@@ -71,7 +71,7 @@ vof:
   cfl: 0.5
   # Acoustic damping: a bulk viscosity damping * c0 * dx on the velocity divergence of full cells (0: none; above 0.25 the explicit step is unstable at cfl = 0.5). Allowed: a number in [0, 0.25].
   damping: 0.1
-  # Time integration of the acoustic pressure: explicit (symplectic Euler, dt = cfl * dx / (c0 + max|u|)) or implicit (a theta-scheme, the new pressure from a Helmholtz solve, dt = min(acoustic_cfl * dx / (c0 + max|u|), cfl * dx / max|u|); vof.damping unused). Explicit is the more accurate at equal cost on the paper scene: README, 'Explicit or semi-implicit pressure'. Allowed: one of explicit, implicit.
+  # Time integration of the acoustic pressure: explicit (symplectic Euler, dt = cfl * dx / (c0 + max|u|)) or implicit (a theta-scheme, the new pressure from a Helmholtz solve, dt = min(acoustic_cfl * dx / (c0 + max|u|), cfl * dx / max|u|); vof.damping unused). Explicit is the more accurate at equal cost on the paper scene: docs/solvers/vof.md, 'Explicit or semi-implicit pressure'. Allowed: one of explicit, implicit.
   pressure: explicit
   # vof.pressure = implicit: acoustic Courant number c0 dt / dx of the step (the flow Courant number stays below vof.cfl). The upper bound is the measured stability limit (paper scene, alpha = 0, v0 = 4 m/s, dx = 0.02 m, c0 = 1400 m/s, theta = 0.5, against the explicit step: peak force +6% / +2%, impulse +10% / +19% at 2 / 4; at 6 the run completes with an impulse 7 x too large and compressions of 0.54, at 8 it blows up). Allowed: a number in (0, 4].
   acoustic_cfl: 4.0

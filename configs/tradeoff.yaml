@@ -9,7 +9,7 @@
 # (does a shorter block give the 4 m answer?), and the smoke and standard presets.
 # The end-time rule is replayed on every run's stored series (end_time_rule.csv).
 #
-# Cost on this 2-core machine: about 4.5 hours with --jobs 2 (README, "The study"; the VOF
+# Cost on this 2-core machine: about 4.5 hours with --jobs 2 (docs/performance.md; the VOF
 # dx = 0.005 m level alone is ~1.5 h of one core; SPH d0 = 0.005 m ~31 min a run of one core,
 # ~23,000 steps of 80,000 particles; the VOF paper preset 7-13 min).  The SPH paper preset
 # (d0 = 0.005 m at c0 = 1400 m/s, ~260,000 steps, 1.4-2.4 h a run) is not in the study.

@@ -73,8 +73,8 @@ GUARD_KEYS = ("max_density_error", "max_steps")
 
 # Fidelity presets: resolution, sound speed and sampling named together.  Each is a set of
 # dotted keys applied on top of the defaults and below everything the user gives explicitly.
-# Their measured cost and error on the study scenes are in the README (section "Fidelity
-# presets") and results/tradeoff/.  The quasi-static window is 10 h0/c0 (rounded up): the
+# Their measured cost and error on the study scenes are in docs/study.md (section "Presets
+# against the finest runs") and results/tradeoff/.  The quasi-static window is 10 h0/c0 (rounded up): the
 # acoustic phase rings for several periods 4 h0/c0 of the block's depth, and at a reduced c0
 # a shorter window lets it into the "quasi-static" peak (measured, alpha = 0, v0 = 4 m/s,
 # c0 = 120 m/s: a 20 ms window gave SPH 63 kPa at t = 9 ms against the VOF solver's 32 kPa;
@@ -105,7 +105,7 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
               pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"),
         Field("solver", "str", "sph", "Which solver runs the scene.", choices=SOLVERS),
         Field("fidelity", "str", "custom", "A named preset of resolution, sound speed and sampling "
-              "(see FIDELITY and the README); keys given explicitly (in the file or by --set) "
+              "(see FIDELITY and docs/study.md); keys given explicitly (in the file or by --set) "
               "override it; custom: no preset.", choices=("custom",) + tuple(FIDELITY_NAMES)),
     ),
     "scene": (
@@ -167,8 +167,8 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         Field("pressure", "str", "explicit", "Time integration of the acoustic pressure: explicit (symplectic "
               "Euler, dt = cfl * dx / (c0 + max|u|)) or implicit (a theta-scheme, the new pressure from a "
               "Helmholtz solve, dt = min(acoustic_cfl * dx / (c0 + max|u|), cfl * dx / max|u|); vof.damping "
-              "unused). Explicit is the more accurate at equal cost on the paper scene: README, 'Explicit or "
-              "semi-implicit pressure'.", choices=("explicit", "implicit")),
+              "unused). Explicit is the more accurate at equal cost on the paper scene: docs/solvers/vof.md, "
+              "'Explicit or semi-implicit pressure'.", choices=("explicit", "implicit")),
         Field("acoustic_cfl", "float", 4.0, "vof.pressure = implicit: acoustic Courant number c0 dt / dx of "
               "the step (the flow Courant number stays below vof.cfl). The upper bound is the measured stability "
               "limit (paper scene, alpha = 0, v0 = 4 m/s, dx = 0.02 m, c0 = 1400 m/s, theta = 0.5, against the "
@@ -709,7 +709,7 @@ def defaults_yaml() -> str:
 
 
 def reference_markdown() -> str:
-    """The config reference as a Markdown table (the README's copy is checked by a test)."""
+    """The config reference as a Markdown table (docs/configuration.md's copy is checked by a test)."""
     rows = ["| key | default | unit | allowed | meaning |", "|---|---|---|---|---|"]
     for section, fields in SCHEMA.items():
         for f in fields:

@@ -3,7 +3,7 @@
 The file is written under a hidden temporary name beside its destination and renamed
 only when complete, so a file with the final name is always a complete result; a run
 that fails or is interrupted leaves nothing under that name (the temporary file is
-removed).  Layout (documented in the README):
+removed).  Layout (documented in docs/hdf5-layout.md):
 
 /                      attrs: wallimpact_version, solver, config_yaml, config_hash, status,
                               wall_time_s, cpu_time_s, n_steps, n_particles|n_cells, summary values,

@@ -199,7 +199,7 @@ def _build_wall_impact(config: Config) -> Scene:
                           "how far the rear collapse front (Ritter speed 2 sqrt(g h0) - v0) travels back "
                           "in run.t_end; water past it falls off the floor and leaves the domain"))
 
-    # The block is simulated whole: the study (results/tradeoff, README "Model only what a scene
+    # The block is simulated whole: the study (results/tradeoff, docs/study.md "Model only what a scene
     # requires") found that a 2 m block changes the impulse over 0.3 s by a median 7-9% and
     # the quasi-static peak by 3-4%, above the 1% a truncation may cost.
     decisions.append(("block length simulated [m]", sc.length,

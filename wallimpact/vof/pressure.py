@@ -45,7 +45,7 @@ iterated (at most ``MAX_ROUNDS`` solves): a filling cell whose solved P is not p
 not fill and leaves the system; a partly void cell outside it that the corrected velocities
 would fill joins it.
 
-Accuracy (README, "Explicit or semi-implicit pressure"): backward Euler damps sound waves,
+Accuracy (docs/solvers/vof.md, "Explicit or semi-implicit pressure"): backward Euler damps sound waves,
 and in this scene that changes the quasi-static load (its cavitating bulk rectifies the
 acoustic ringing): -37% on the mean wall force of 10-50 ms already at c0 dt / dx = 1.
 Crank-Nicolson keeps it within 6-14% up to c0 dt / dx = 2, but is not robust beyond (+60% at
