@@ -96,23 +96,31 @@ class PocketTracker:
         into_vapour = overlap[vapour].sum(axis=0)
         totals = np.where(into_vapour < into_holding, into_holding, into_holding + into_vapour)
         air = {pid: self.live[pid].v_atm for pid in slots}  # the air before this update
-        carried: set[int] = set()
-        # the regions holding most of a pocket first, so that the largest part keeps its id
+        # Ids: every (region, pocket) overlap, the largest first, gives the pocket's id to the region
+        # holding most of it, one id a region; a region whose void was mostly atmosphere at the last
+        # labelling is a new seal (a new id, counted), whatever sliver of a pocket it also holds.
         candidates = np.nonzero(~atmosphere & holds)[0]
-        order = sorted(candidates, key=lambda c: -(overlap[c].max() if overlap.shape[1] else 0.0))
-        for c in order:
-            parts = [(float(overlap[c, s]), slots[s]) for s in np.nonzero(overlap[c] > 0)[0]]
+        sealed_now = {int(c) for c in candidates
+                      if float(from_atm[c]) > (overlap[c].max() if overlap.shape[1] else 0.0)}
+        pairs = sorted(((float(overlap[c, s]), int(c), slots[s]) for c in candidates if int(c) not in sealed_now
+                        for s in np.nonzero(overlap[c] > 0)[0]), key=lambda x: (-x[0], x[1], x[2]))
+        heir_of: dict[int, int] = {}
+        for _, c, pid in pairs:
+            if c not in heir_of and pid not in heir_of.values():
+                heir_of[c] = pid
+        carried: set[int] = set()
+        for c in candidates:
+            parts = sorted(((float(overlap[c, s]), slots[s]) for s in np.nonzero(overlap[c] > 0)[0]), reverse=True)
             v_atm = float(from_atm[c]) + sum(air[pid] * o / totals[slots.index(pid)] for o, pid in parts)
             vol = float(volume[c])
             if v_atm <= 0.0:
                 continue  # vapour born in the liquid
-            parts.sort(reverse=True)
-            heir = next((pid for _, pid in parts if pid not in carried), None)
+            heir = heir_of.get(int(c))
             if heir is None:  # sealed now, or a part split off a pocket another region carries on
                 heir = self.next_id
                 self.next_id += 1
                 self.live[heir] = Pocket(heir, v_atm, t, v_sealed=vol, parents=tuple(pid for _, pid in parts))
-                self.n_sealed += 0 if parts else 1
+                self.n_sealed += 1 if (int(c) in sealed_now or not parts) else 0
             pocket = self.live[heir]
             carried.add(heir)
             pocket.v_atm, pocket.volume = v_atm, vol
@@ -123,10 +131,14 @@ class PocketTracker:
         for pid in [pid for pid in self.live if pid not in carried]:
             pocket = self.live.pop(pid)
             s = slots.index(pid) if pid in slots else None
-            took = ids[(overlap[:, s] > 0) & holds] if s is not None else np.zeros(0, dtype=np.int64)
+            # where most of it went: a pocket (merged), the atmosphere (vented), a cavitation void
+            # (vapour), or nowhere that holds air (gone)
+            into = np.where(holds & (ids >= 0), overlap[:, s], 0.0) if s is not None else np.zeros(0)
             swallowed = s is not None and np.any(overlap[vapour, s] > 0)
-            pocket.how_ended = ("merged" if np.any(took > 0) else "vented" if np.any(took == 0)
-                                else "vapour" if swallowed else "gone")
+            if into.size and into.max() > 0.0:
+                pocket.how_ended = "merged" if ids[int(np.argmax(into))] > 0 else "vented"
+            else:
+                pocket.how_ended = "vapour" if swallowed else "gone"
             pocket.t_ended, pocket.pressure = t, 0.0
             self.ended.append(pocket)
         return ids, pressure
