@@ -184,6 +184,26 @@ def test_the_tracker_seals_splits_merges_vents_and_forgets_small_regions():
     ids, p = tr.update(1.0, np.array([1.0, 0.01, 0.39]), np.array([True, False, False]), np.zeros(3),
                        np.array([[0.0], [0.01], [0.09]]), [pid])
     assert ids.tolist() == [0, pid, -1] and tr.live[pid].v_atm == pytest.approx(0.01) and p[1] == pytest.approx(0.0)
+    # 10. a pocket vents most of itself while a region of the atmosphere seals with a sliver of it:
+    # the new region is a new seal (new id, counted, sealed now), the old pocket ends "vented"
+    ids, p = tr.update(1.1, np.array([1.0, 0.1]), one, np.array([0.0, 0.1]), np.zeros((2, 0)), [])
+    old, n_sealed = ids[1], tr.n_sealed
+    ids, p = tr.update(1.2, np.array([1.5, 0.5]), one, np.array([0.5, 0.495]), np.array([[0.095], [0.005]]), [old])
+    new = ids[1]
+    assert new not in (0, old) and tr.n_sealed == n_sealed + 1 and tr.live[new].t_sealed == 1.2
+    assert tr.live[new].v_atm == pytest.approx(0.495 + 0.1 * 0.005 / 0.1)
+    assert old not in tr.live and tr.ended[-1].id == old and tr.ended[-1].how_ended == "vented"
+    # 11. two pockets P, Q redistributed: A holds 0.5 of P, B 0.3 of P and 0.2 of Q, C 0.25 of Q: the
+    # largest part of each keeps its id (P -> A, Q -> C), B is a new pocket made of two parts, not a seal
+    tr = PocketTracker(P_ATM, GAMMA, min_volume=1e-3)
+    ids, _ = tr.update(0.0, np.array([1.0, 0.8, 0.45]), np.array([True, False, False]), np.array([0.0, 0.8, 0.45]),
+                       np.zeros((3, 0)), [])
+    P, Q = ids[1], ids[2]
+    ids, _ = tr.update(0.1, np.array([1.0, 0.5, 0.5, 0.25]), np.array([True, False, False, False]), np.zeros(4),
+                       np.array([[0.0, 0.0], [0.5, 0.0], [0.3, 0.2], [0.0, 0.25]]), [P, Q])
+    assert ids[1] == P and ids[3] == Q and ids[2] not in (0, P, Q) and tr.n_sealed == 2
+    assert tr.live[ids[2]].parents == (P, Q)
+    assert sum(q.v_atm for q in tr.live.values()) == pytest.approx(1.25)  # the air is conserved
 
 
 def test_the_sph_solver_has_no_air_model_yet():
@@ -264,3 +284,26 @@ def test_a_sweep_with_air_reports_its_pockets_and_compares_with_one_without(tmp_
             assert row[f"{name}_ratio"] == pytest.approx(b[col][row.angle_deg] / a[col][row.angle_deg])
     r = CliRunner().invoke(main, ["compare", str(without), str(with_air), "--out", str(tmp_path / "x.txt")])
     assert r.exit_code == 2 and r.output.startswith("error: --out: ")
+
+
+def test_the_pockets_pressure_is_written_to_their_void_and_a_vented_void_returns_to_zero():
+    """kernels.apply_pockets on a synthetic 6 x 3 grid: column 0 a pocket's void (id 5, 2 kPa), column
+    2 the void of a pocket that has just vented (region of id 0, its cells still at 7 kPa), columns
+    1 and 3-5 liquid (held, at their own pressure).  The pocket's void and the liquid within the
+    band take 2 kPa in pv; the vented void is back at p = 0 (the equation of state does not visit
+    a void cell beyond the liquid's rows, so nothing else resets it); the liquid's p is untouched."""
+    from wallimpact.vof.kernels import apply_pockets
+    nx, ny = 6, 3
+    label = np.full((nx, ny), -1, dtype=np.int64)
+    label[0, :], label[2, :] = 0, 1
+    held = np.ones((nx, ny), dtype=np.int8)
+    held[0, :] = held[2, :] = 0
+    p = np.full((nx, ny), 500.0)
+    p[0, :], p[2, :] = 1.0, 7000.0
+    pv, prev, band = np.zeros((nx, ny)), np.zeros((nx, ny), dtype=np.int64), np.zeros((nx, ny), dtype=np.int8)
+    apply_pockets(label, np.array([5, 0]), np.array([2000.0, 0.0]), 0, nx, 0, ny, held, pv, p, prev, 1, band)
+    assert (p[0] == 2000.0).all() and (p[2] == 0.0).all()
+    assert (p[[1, 3, 4, 5]] == 500.0).all()
+    assert (pv[0] == 2000.0).all() and (pv[1] == 2000.0).all() and (band[1] == 1).all()
+    assert (pv[2:] == 0.0).all() and (band[2:] == 0).all()  # the band does not cross into another void
+    assert (prev[0] == 5).all() and (prev[2] == 0).all() and (prev[1] == -1).all()
