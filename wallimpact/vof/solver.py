@@ -105,7 +105,7 @@ MIN_PARALLEL_CELLS = 10_000
 AIR_EVERY = 2
 # A void region of fewer cells than this (a bubble less than 4 cells across) holds no air: the PLIC
 # interface cannot resolve it, and its volume changes by large fractions from step to step, so an
-# adiabatic pressure of it would be noise (what splits off a pocket that small takes its air with it).
+# adiabatic pressure of it would be noise (a part that small splitting off a pocket leaves its air with the rest).
 AIR_MIN_CELLS = 16
 # The liquid within this many cells of a pocket is tagged with the pocket's pressure at each
 # labelling (kernels.apply_pockets): more than the interface can move between two labellings.
@@ -279,7 +279,8 @@ class VOFSolver:
         Every kernel visits only a region around the liquid: per row i of cells one range of j
         (kernels.velocity_rows).  The mass kernels (sweep, volume_fraction, equation_of_state)
         visit the liquid region ``_rows``: the cells holding liquid (M != 0 or held) grown by 2
-        cells in i and j.  Outside it M = F = held = 0, p = 0 and rho = rho0, because a sweep
+        cells in i and j.  Outside it M = F = held = 0, p = 0 (with air, a pocket's void cells hold
+        its pressure, written at each labelling) and rho = rho0, because a sweep
         moves liquid by at most one cell and every cell that held liquid or was held is inside
         the region of the next call, which resets it.
 

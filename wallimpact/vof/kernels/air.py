@@ -5,9 +5,9 @@ A void cell is an open cell less than half full (F < 1/2); two void cells are co
 open face, so a region is sealed once cells at least half full join the walls around it (the
 interface cells at a contact line do not leak it). A region's volume is the void of its cells plus
 that of the interface cells beside it (not held full, F >= 1/2), each counted once; the pocket's
-pressure acts in both. The labelling visits a box of rows and columns that holds the liquid (the
-liquid region's bounding box): outside it there is no liquid, so every open cell there belongs to
-the open atmosphere, as does every void cell on the domain's edge.
+pressure acts in both. The labelling visits a box of rows and columns (the solver gives the whole
+grid: a pocket under an overhanging wall reaches beyond the liquid's bounding box); every open
+cell outside the box belongs to the open atmosphere, as does every void cell on the domain's edge.
 """
 
 from __future__ import annotations
@@ -170,12 +170,13 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
 def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, pv, p, prev, band, in_band):
     """Write the regions' pocket ids into ``prev`` (the next labelling's map: a pocket id, 0 for the
     atmosphere, which is every cell outside the box, -1 for a cell that is not void), and their
-    gauge pressure into ``pv`` and into ``p`` of every void cell.  The liquid cells within ``band``
-    cells of a pocket's are marked in ``in_band`` and get the pocket's pressure in ``pv`` as well (it
-    is the void pressure a full cell holds against in the equation of state, so that a cell that
-    comes to the pocket's surface before the next labelling meets the pocket at its pressure); the
-    void cells of other regions keep their own region's pressure, so that a thin sheet of liquid
-    between a pocket and another void feels the pocket on one side only."""
+    gauge pressure into ``pv`` and into ``p`` of every void cell (0 in the void of no pocket).
+    The liquid cells within ``band`` cells of a pocket's are marked in ``in_band`` and get the
+    pocket's pressure in ``pv`` as well (it is the void pressure a full cell holds against in the
+    equation of state, so that a cell that comes to the pocket's surface before the next labelling
+    meets the pocket at its pressure); the void cells of other regions keep their own region's
+    pressure, so that a thin sheet of liquid between a pocket and another void feels the pocket on
+    one side only."""
     nx, ny = pv.shape
     for i in range(nx):
         for j in range(ny):
@@ -183,9 +184,16 @@ def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, pv, p
             in_band[i, j] = 0
             if not (i0 <= i < i1 and j0 <= j < j1):
                 prev[i, j] = 0
+                if held[i, j] == 0:
+                    p[i, j] = 0.0
                 continue
             c = label[i, j]
             prev[i, j] = region_id[c] if c >= 0 else -1
+            # a void cell of no pocket is at p = 0, also where a pocket was until now: the equation
+            # of state visits only the liquid's rows, and a void cell beyond them that kept a vented
+            # pocket's pressure would go on pushing the liquid beside it
+            if c >= 0 and region_id[c] <= 0 and held[i, j] == 0:
+                p[i, j] = 0.0
     for i in range(i0, i1):
         for j in range(j0, j1):
             c = label[i, j]
