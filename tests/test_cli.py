@@ -252,3 +252,10 @@ def test_sweep_and_report_through_the_command_line(tmp_path):
     assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1 and "no complete case files" in r.output
     r = CliRunner().invoke(main, ["sweep", str(cfg), "--out", str(out), "--jobs", "0"])
     assert r.exit_code == 2 and r.output.startswith("error: --jobs: 0 is not allowed")
+    # a --uncertainty file that is not a study's gci.csv is refused before any case runs
+    (tmp_path / "not_gci.csv").write_text("a,b\n1,2\n")
+    r = CliRunner().invoke(main, ["sweep", str(cfg), "--out", str(tmp_path / "out2"), "--uncertainty",
+                                  str(tmp_path / "not_gci.csv")])
+    assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1, r.output
+    assert r.output.startswith("error: --uncertainty: ") and "it has no column solver" in r.output
+    assert not (tmp_path / "out2").exists()

@@ -218,8 +218,8 @@ def test_overall_sensor_error_is_the_median_over_the_cases():
 def test_compare_pairs_cases_and_refuses_ambiguous_or_missing_tables_writing_nothing(tmp_path):
     """`wallimpact compare` on synthetic reported sweeps: the ratios are OTHER / BASE case by case
     (NaN where BASE is 0); a sweep with two cases of one solver, angle and v0, a folder with no
-    table, and two sweeps with no case in common are each refused in one line, and the --out
-    folder is not created."""
+    table, a table without a key column or empty, and two sweeps with no case in common are each
+    refused in one line, and the --out folder is not created."""
     from click.testing import CliRunner
 
     from wallimpact.cli import main
@@ -242,9 +242,14 @@ def test_compare_pairs_cases_and_refuses_ambiguous_or_missing_tables_writing_not
     twice = table("twice", [{**row, "case": "a1", "angle_deg": 0.0}, {**row, "case": "a2", "angle_deg": 0.0}])
     elsewhere = table("elsewhere", [{**row, "case": "z", "angle_deg": 30.0}])
     (tmp_path / "empty").mkdir()
+    keyless = table("keyless", [{k: v for k, v in row.items() if k != "v0"} | {"case": "a", "angle_deg": 0.0}])
+    (tmp_path / "blank").mkdir()
+    (tmp_path / "blank" / "table1_long.csv").write_text("")
     for args, start in (([str(base), str(twice)], "error: OTHER: "),
                         ([str(tmp_path / "empty"), str(other)], "error: BASE: "),
-                        ([str(base), str(elsewhere)], "error: OTHER: ")):
+                        ([str(base), str(elsewhere)], "error: OTHER: "),
+                        ([str(keyless), str(other)], "error: BASE: "),
+                        ([str(base), str(tmp_path / "blank")], "error: OTHER: ")):
         r = CliRunner().invoke(main, ["compare", *args, "--out", str(tmp_path / "new" / "c.csv")])
         assert r.exit_code == 2 and r.output.startswith(start) and len(r.output.strip().splitlines()) == 1, r.output
         assert not (tmp_path / "new").exists()

@@ -245,6 +245,25 @@ def test_uncertainty_comes_from_a_study_of_the_same_air_model_and_the_later_file
     assert np.isnan(out.gci_impact_stage.iloc[0])  # no study with air
 
 
+def test_uncertainty_skips_a_custom_scene_and_refuses_a_file_that_is_not_a_gci_table(tmp_path):
+    """A custom scene's case (no angle, no v0) has no nearest study scene: NaN, not an error.  A
+    file that is not a study's gci.csv (another CSV, an empty file) is one ConfigError naming it."""
+    from wallimpact.report import attach_uncertainty
+    path = tmp_path / "gci.csv"
+    pd.DataFrame([{"solver": "vof", "scene": "a+0_v2", "angle_deg": 0, "v0": 2, "quantity": "impulse",
+                   "h_fine": 0.01, "h_medium": 0.02, "gci_fine": 0.08, "gci_medium": 0.2}]).to_csv(path, index=False)
+    cases = pd.DataFrame([{"solver": "vof", "angle_deg": np.nan, "v0": np.nan, "resolution_m": 0.01},
+                          {"solver": "vof", "angle_deg": 5.0, "v0": 2.0, "resolution_m": 0.01}])
+    out = attach_uncertainty(cases, path)
+    assert np.isnan(out.gci_impulse.iloc[0]) and out.gci_scene.iloc[0] == "" and out.gci_impulse.iloc[1] == 0.08
+    (tmp_path / "other.csv").write_text("case,solver\nx,vof\n")
+    (tmp_path / "empty.csv").write_text("")
+    for name, why in (("other.csv", "it has no column scene, angle_deg"), ("empty.csv", "EmptyDataError"),
+                      ("missing.csv", "expected a study's gci.csv file$")):
+        with pytest.raises(C.ConfigError, match=f"^--uncertainty: '.*{name}' is not allowed; .*{why}"):
+            attach_uncertainty(cases, [path, tmp_path / name])
+
+
 def test_preset_choice_is_the_cheapest_within_tolerance_of_the_paper_run_on_every_scene():
     """A brute-force reference: rows with known ratios to the paper preset's values."""
     from wallimpact.study import PRESET_QUANTITIES, QUANTITIES, preset_choice

@@ -32,7 +32,14 @@ def _table(root: Path, label: str) -> pd.DataFrame:
     if not path.is_file():
         raise FileNotFoundError(f"{label}: {str(root)!r} is not allowed; expected a reported sweep's folder "
                                 f"(it has no table1_long.csv: `wallimpact report {root}` writes it)")
-    t = pd.read_csv(path)
+    head = f"{label}: {str(root)!r} is not allowed; expected a reported sweep's folder"
+    try:
+        t = pd.read_csv(path)
+    except (OSError, UnicodeDecodeError, ValueError) as exc:  # pandas' empty/parse errors are ValueErrors
+        raise ValueError(f"{head} (its table1_long.csv: {type(exc).__name__}: {exc})") from None
+    missing = [c for c in KEY + ["case"] if c not in t.columns]
+    if missing:
+        raise ValueError(f"{head} (its table1_long.csv has no column {', '.join(missing)})")
     dup = t[t.duplicated(KEY, keep=False)]
     if not dup.empty:
         r = dup.iloc[0]

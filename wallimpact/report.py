@@ -39,6 +39,7 @@ import yaml
 
 from . import solvers
 from .air_report import write_air_report
+from .config import ConfigError
 from .end_time import evaluate_end_time_rule, rule_summary
 from .files import read_attrs, save_figure, write_csv, write_json
 from .output import verify
@@ -99,6 +100,25 @@ GCI_COLUMNS = {"peak_pressure": "peak_pressure_pa", "quasi_static_peak": "quasi_
                "peak_force": "peak_force_n_per_m", "impulse": "impulse_n_s_per_m"}
 
 
+GCI_REQUIRED = ("solver", "scene", "angle_deg", "v0", "quantity", "h_fine", "h_medium", "gci_fine", "gci_medium")
+
+
+def read_gci(path) -> pd.DataFrame:
+    """A study's gci.csv (``--uncertainty``), its columns checked: a file that is not one is a
+    ConfigError naming it and what it lacks."""
+    head = f"--uncertainty: {str(path)!r} is not allowed; expected a study's gci.csv file"
+    if not Path(path).is_file():
+        raise ConfigError(head)
+    try:
+        g = pd.read_csv(path)
+    except (OSError, UnicodeDecodeError, ValueError) as exc:  # pandas' empty/parse errors are ValueErrors
+        raise ConfigError(f"{head} ({type(exc).__name__}: {exc})") from None
+    missing = [c for c in GCI_REQUIRED if c not in g.columns]
+    if missing:
+        raise ConfigError(f"{head} (it has no column {', '.join(missing)})")
+    return g
+
+
 def attach_uncertainty(cases: pd.DataFrame, gci_path) -> pd.DataFrame:
     """Add, for every case, the relative numerical uncertainty (GCI) of each quantity at the
     resolution it ran at, from a study's three-level refinement of the nearest study scene
@@ -116,7 +136,7 @@ def attach_uncertainty(cases: pd.DataFrame, gci_path) -> pd.DataFrame:
         cases[f"gci_{q}"] = np.nan
     cases["gci_scene"] = ""
     paths = [gci_path] if isinstance(gci_path, (str, Path)) else list(gci_path or [])
-    frames = [pd.read_csv(p).assign(_file=k) for k, p in enumerate(paths) if Path(p).exists()]
+    frames = [read_gci(p).assign(_file=k) for k, p in enumerate(paths)]
     g = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
     if g.empty:
         return cases
@@ -131,6 +151,8 @@ def attach_uncertainty(cases: pd.DataFrame, gci_path) -> pd.DataFrame:
         if cand.empty:
             continue
         d = (np.abs(cand.angle_deg - c.angle_deg) * 100 + np.abs(cand.v0 - c.v0))
+        if not np.isfinite(d).any():
+            continue  # a custom scene (no angle, no v0): no study scene is near it
         best = cand[np.isclose(d, d.min())]
         k = best._file.max()
         scene = best[best._file == k].scene.iloc[0]

@@ -94,11 +94,13 @@ def sweep(config_file, out_dir, jobs, force, executor, scheduler, sets, no_repor
 
     Example:  wallimpact sweep configs/table1.yaml --jobs 2
     """
-    from ..report import make_report
+    from ..report import make_report, read_gci
     from ..sweep import run_sweep
-    for u in uncertainty:
-        if not Path(u).is_file():
-            fail(f"--uncertainty: {u!r} is not allowed; expected a study's gci.csv file", EXIT_BAD_INPUT)
+    try:  # before any case runs
+        for u in uncertainty:
+            read_gci(u)
+    except ConfigError as exc:
+        fail(str(exc), EXIT_BAD_INPUT)
     _run_batch("sweep", run_sweep,
                lambda root: make_report(root, definition=definition, echo=click.echo, uncertainty=uncertainty,
                                         reading=reading, force=force),
@@ -129,12 +131,11 @@ def report(root, definition, reading, uncertainty, force):
 
     Example:  wallimpact report results/table1 --uncertainty results/impact_stage/gci.csv
     """
-    from ..report import make_report
+    from ..report import make_report, read_gci
     from ..study import PLAN_FILE, study_report
     try:
         for u in uncertainty:
-            if not Path(u).is_file():
-                raise ConfigError(f"--uncertainty: {u!r} is not allowed; expected a study's gci.csv file")
+            read_gci(u)
         if (Path(root) / PLAN_FILE).exists():
             study_report(root, echo=click.echo)
         else:
