@@ -307,3 +307,31 @@ def test_the_pockets_pressure_is_written_to_their_void_and_a_vented_void_returns
     assert (pv[0] == 2000.0).all() and (pv[1] == 2000.0).all() and (band[1] == 1).all()
     assert (pv[2:] == 0.0).all() and (band[2:] == 0).all()  # the band does not cross into another void
     assert (prev[0] == 5).all() and (prev[2] == 0).all() and (prev[1] == -1).all()
+
+
+def test_a_report_of_a_custom_scene_with_air_lists_its_pocket(tmp_path):
+    """A folder holding one custom scene's case with air (the piston of the energy-balance test, at
+    2 m/s): the report lists its pocket under the custom scenes (no angle, no v0) and, given a
+    study's gci.csv, leaves its uncertainty empty instead of failing (no study scene is near it)."""
+    import json
+
+    import pandas as pd
+    from click.testing import CliRunner
+
+    from wallimpact.cli import main
+    L, l, H = 0.3, 0.2, 0.1
+    walls = [[[-0.6, 0.0], [L + l, 0.0], [L + l, H], [-0.6, H]]]
+    tree = _channel("vof", [0.0, 0.0, L, H], [2.0, 0.0], walls, [[L + l, 0.0], [L + l, H]], c0=100.0, h=0.01,
+                    t_end=0.02)
+    (tmp_path / "custom" / "cases").mkdir(parents=True)
+    run_case(C.resolve(tree), out_dir=None, path=tmp_path / "custom" / "cases" / "piston.h5", progress=False)
+    gci = tmp_path / "gci.csv"
+    pd.DataFrame([{"solver": "vof", "scene": "a+45_v2", "angle_deg": 45, "v0": 2, "quantity": "impulse",
+                   "h_fine": 0.01, "h_medium": 0.02, "gci_fine": 0.1, "gci_medium": 0.2}]).to_csv(gci, index=False)
+    r = CliRunner().invoke(main, ["report", str(tmp_path / "custom"), "--uncertainty", str(gci)])
+    assert r.exit_code == 0, r.output
+    pockets = pd.read_csv(tmp_path / "custom" / "air_pockets.csv")
+    assert len(pockets) == 1 and np.isnan(pockets.angle_deg[0]) and pockets.max_pressure_pa[0] > 1e4
+    summary = json.loads((tmp_path / "custom" / "summary.json").read_text())
+    assert list(summary["air"]["first_pocket_max_pressure_pa"]) == ["vof custom scenes"]
+    assert pd.read_csv(tmp_path / "custom" / "table1_long.csv").gci_impulse.isna().all()

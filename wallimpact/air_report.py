@@ -27,7 +27,7 @@ def _first_pocket(f) -> dict | None:
     ids = a["pocket_id"][:]
     if len(ids) == 0:
         return None
-    k = int(np.argmin(a["t_sealed"][:] + 1e-9 * ids))  # the first sealed (the lowest id on a tie)
+    k = int(np.lexsort((ids, a["t_sealed"][:]))[0])  # the first sealed (the lowest id on a tie)
     return {"id": int(ids[k]), "t_sealed_s": float(a["t_sealed"][k]), "v_sealed_m2": float(a["v_sealed"][k]),
             "max_pressure_pa": float(a["max_pressure"][k]), "min_volume_m2": float(a["min_volume"][k]),
             "how_ended": a["how_ended"][k].decode(), "t_ended_s": float(a["t_ended"][k]),

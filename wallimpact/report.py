@@ -566,9 +566,9 @@ def _air_summary(air: pd.DataFrame) -> dict:
     if air.empty:
         return {"cases_with_air": 0}
     out = {"cases_with_air": int(len(air)), "first_pocket_max_pressure_pa": {}}
-    for (solver, v0), g in air.dropna(subset=["max_pressure_pa"]).groupby(["solver", "v0"]):
-        out["first_pocket_max_pressure_pa"][f"{solver} v0={v0:g}"] = [float(g.max_pressure_pa.min()),
-                                                                       float(g.max_pressure_pa.max())]
+    for (solver, v0), g in air.dropna(subset=["max_pressure_pa"]).groupby(["solver", "v0"], dropna=False):
+        key = f"{solver} v0={v0:g}" if np.isfinite(v0) else f"{solver} custom scenes"
+        out["first_pocket_max_pressure_pa"][key] = [float(g.max_pressure_pa.min()), float(g.max_pressure_pa.max())]
     return out
 
 
