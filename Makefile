@@ -29,7 +29,8 @@ table1: $(STAMP)
 table1-air: $(STAMP)
 	$(BIN)/wallimpact sweep configs/table1_air.yaml --out results --uncertainty $(GCI) --uncertainty results/air_study/gci.csv
 
-## The VOF half of Table 1 at the paper's Flow3D settings, dx 0.01 m, c0 1400 m/s: results/table1_vof_paper/.
+## The VOF half of Table 1 at the paper's Flow3D settings, dx 0.01 m, c0 1400 m/s (about an hour on 2 cores):
+## results/table1_vof_paper/.
 table1-vof-paper: $(STAMP)
 	$(BIN)/wallimpact sweep configs/table1_vof_paper.yaml --out results --uncertainty $(GCI)
 
