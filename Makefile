@@ -25,7 +25,7 @@ GCI := results/impact_stage/gci.csv
 table1: $(STAMP)
 	$(BIN)/wallimpact sweep configs/table1.yaml --out results --uncertainty $(GCI)
 
-## The alpha > 0 half of Table 1 with trapped air (VOF; about 3 min): results/table1_air/.
+## The alpha > 0 half of Table 1 with trapped air (VOF; about 5 min): results/table1_air/.
 table1-air: $(STAMP)
 	$(BIN)/wallimpact sweep configs/table1_air.yaml --out results --uncertainty $(GCI) --uncertainty results/air_study/gci.csv
 

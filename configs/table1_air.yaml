@@ -2,7 +2,7 @@
 # the block seals under the overhanging wall is an adiabatic air pocket instead of a void at p = 0
 # (wallimpact/air.py, docs/wall-pressure.md).  The VOF solver (the SPH solver has no air model
 # yet); otherwise configs/table1.yaml's settings, so that the two sweeps compare case by case:
-#   wallimpact sweep configs/table1_air.yaml        (27 cases, about 3 min on 2 cores)
+#   wallimpact sweep configs/table1_air.yaml        (27 cases, about 5 min on 2 cores)
 name: table1_air
 fidelity: fast
 solver: vof
