@@ -99,15 +99,16 @@ class PocketTracker:
         # Ids: every (region, pocket) overlap, the largest first, gives the pocket's id to the region
         # holding most of it, one id a region; a region whose void was mostly atmosphere at the last
         # labelling is a new seal (a new id, counted), whatever sliver of a pocket it also holds.
-        candidates = np.nonzero(~atmosphere & holds)[0]
-        sealed_now = {int(c) for c in candidates
-                      if float(from_atm[c]) > (overlap[c].max() if overlap.shape[1] else 0.0)}
-        pairs = sorted(((float(overlap[c, s]), int(c), slots[s]) for c in candidates if int(c) not in sealed_now
+        candidates = [int(c) for c in np.nonzero(~atmosphere & holds)[0]]
+        sealed_now = {c for c in candidates if from_atm[c] > (overlap[c].max() if overlap.shape[1] else 0.0)}
+        pairs = sorted(((float(overlap[c, s]), c, slots[s]) for c in candidates if c not in sealed_now
                         for s in np.nonzero(overlap[c] > 0)[0]), key=lambda x: (-x[0], x[1], x[2]))
-        heir_of: dict[int, int] = {}
+        heir_of: dict[int, int] = {}  # region -> the pocket id it carries on
+        carried_ids: set[int] = set()
         for _, c, pid in pairs:
-            if c not in heir_of and pid not in heir_of.values():
+            if c not in heir_of and pid not in carried_ids:
                 heir_of[c] = pid
+                carried_ids.add(pid)
         carried: set[int] = set()
         for c in candidates:
             parts = sorted(((float(overlap[c, s]), slots[s]) for s in np.nonzero(overlap[c] > 0)[0]), reverse=True)
@@ -115,12 +116,12 @@ class PocketTracker:
             vol = float(volume[c])
             if v_atm <= 0.0:
                 continue  # vapour born in the liquid
-            heir = heir_of.get(int(c))
+            heir = heir_of.get(c)
             if heir is None:  # sealed now, or a part split off a pocket another region carries on
                 heir = self.next_id
                 self.next_id += 1
                 self.live[heir] = Pocket(heir, v_atm, t, v_sealed=vol, parents=tuple(pid for _, pid in parts))
-                self.n_sealed += 1 if (int(c) in sealed_now or not parts) else 0
+                self.n_sealed += 1 if (c in sealed_now or not parts) else 0
             pocket = self.live[heir]
             carried.add(heir)
             pocket.v_atm, pocket.volume = v_atm, vol

@@ -29,10 +29,9 @@ QUANTITIES = {"impact_stage": "impact_stage_pa", "window_mean": "window_mean_pea
 
 def _table(root: Path, label: str) -> pd.DataFrame:
     path = Path(root) / "table1_long.csv"
-    if not path.is_file():
-        raise FileNotFoundError(f"{label}: {str(root)!r} is not allowed; expected a reported sweep's folder "
-                                f"(it has no table1_long.csv: `wallimpact report {root}` writes it)")
     head = f"{label}: {str(root)!r} is not allowed; expected a reported sweep's folder"
+    if not path.is_file():
+        raise FileNotFoundError(f"{head} (it has no table1_long.csv: `wallimpact report {root}` writes it)")
     try:
         t = pd.read_csv(path)
     except (OSError, UnicodeDecodeError, ValueError) as exc:  # pandas' empty/parse errors are ValueErrors
