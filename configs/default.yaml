@@ -71,8 +71,12 @@ vof:
   cfl: 0.5
   # Acoustic damping: a bulk viscosity damping * c0 * dx on the velocity divergence of full cells (0: none; above 0.25 the explicit step is unstable at cfl = 0.5). Allowed: a number in [0, 0.25].
   damping: 0.1
-  # Time integration of the acoustic pressure: explicit (symplectic Euler, dt = cfl * dx / (c0 + max|u|)) or implicit (a theta-scheme, the new pressure from a Helmholtz solve, dt = min(acoustic_cfl * dx / (c0 + max|u|), cfl * dx / max|u|); vof.damping unused). Explicit is the more accurate at equal cost on the paper scene: docs/solvers/vof.md, 'Explicit or semi-implicit pressure'. Allowed: one of explicit, implicit.
+  # Time integration of the acoustic pressure: explicit (symplectic Euler, dt = cfl * dx / (c0 + max|u|)), split (split-explicit: the mass transport, advection and velocity extension once per advective step dt = min(substeps * cfl * dx / (c0 + max|u|), flow_cfl * dx / max|u|), the pressure gradient, divergence and equation of state on the acoustic substeps of the explicit step) or implicit (a theta-scheme, the new pressure from a Helmholtz solve, dt = min(acoustic_cfl * dx / (c0 + max|u|), cfl * dx / max|u|); vof.damping unused). docs/solvers/vof.md compares them. Allowed: one of explicit, split, implicit.
   pressure: explicit
+  # vof.pressure = split: the most acoustic substeps per advective step (1: the explicit step's cost and nearly its results). Allowed: an integer in [1, 256].
+  substeps: 8
+  # vof.pressure = split: the largest flow Courant number max|u| dt / dx of the advective step: the interface moves at most this fraction of a cell while the substeps use the PLIC geometry of the step's start (a square carried diagonally keeps its shape within the explicit step's 3% at 0.05; 3.6% at 0.1). Allowed: a number in (0, 0.5].
+  flow_cfl: 0.05
   # vof.pressure = implicit: acoustic Courant number c0 dt / dx of the step (the flow Courant number stays below vof.cfl). The upper bound is the measured stability limit (paper scene, alpha = 0, v0 = 4 m/s, dx = 0.02 m, c0 = 1400 m/s, theta = 0.5, against the explicit step: peak force +6% / +2%, impulse +10% / +19% at 2 / 4; at 6 the run completes with an impulse 7 x too large and compressions of 0.54, at 8 it blows up). Allowed: a number in (0, 4].
   acoustic_cfl: 4.0
   # vof.pressure = implicit: time weight of the new pressure and velocity in the acoustic step (0.5: Crank-Nicolson, second order and without acoustic damping; 1: backward Euler, first order, damping sound waves of period below ~2 pi dt). Allowed: a number in [0.5, 1].
@@ -83,7 +87,7 @@ vof:
   tension: 100000.0
 
 air:
-  # Trapped air: none (every void at p = 0), adiabatic (a void the liquid seals off from the open air is an adiabatic pocket, p = p_atm ((V_atm/V)^gamma - 1), applied as the liquid's free-surface pressure and felt by the wall inside it), or auto (adiabatic in a scene that can trap air: a custom scene, or the paper's scene at alpha > 0; none at alpha <= 0, where the liquid seals nothing, with the VOF solver's semi-implicit pressure, and with the SPH solver, which has no air model yet). Allowed: one of none, adiabatic, auto.
+  # Trapped air: none (every void at p = 0), adiabatic (a void the liquid seals off from the open air is an adiabatic pocket, p = p_atm ((V_atm/V)^gamma - 1), applied as the liquid's free-surface pressure and felt by the wall inside it), or auto (adiabatic in a scene that can trap air: a custom scene, or the paper's scene at alpha > 0; none at alpha <= 0, where the liquid seals nothing, with the VOF solver's semi-implicit or split pressure, and with the SPH solver, which has no air model yet). Allowed: one of none, adiabatic, auto.
   model: auto
   # The atmospheric pressure the air is sealed at. [Pa] Allowed: a number in [1, 1e+07].
   p_atm: 101325.0

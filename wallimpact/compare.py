@@ -6,7 +6,11 @@ that went to ``report-<fingerprint>/`` is compared by naming that folder), pairs
 same solver, angle and v0 (a sweep with two cases of one — another setting swept too — is
 refused), and writes one row per pair: the ratio OTHER / BASE of each peak definition, the impulse
 and the peak force (NaN where BASE's value is 0).  Cases only one of the two sweeps has are left out
-and counted.  Typical use: the alpha > 0 half of Table 1 with trapped air against the same cases
+and counted.  The summary gives the median ratios per solver and v0, and per solver and sign of the
+angle; where BASE carries its grid-convergence uncertainty (the ``gci_*`` columns of a sweep run with
+``--uncertainty``) it also counts, per quantity, the cases whose ratio is within that band or 2%,
+whichever is larger (``<quantity>_within_band``): the equal-accuracy test of a faster method against
+BASE.  Typical use: the alpha > 0 half of Table 1 with trapped air against the same cases
 without it (``configs/table1_air.yaml`` against ``configs/table1.yaml``), or the VOF at the paper's
 c0 against c0 = 120 m/s.
 """
@@ -25,6 +29,11 @@ QUANTITIES = {"impact_stage": "impact_stage_pa", "window_mean": "window_mean_pea
               "quasi_static": "quasi_static_peak_pa", "quasi_static_scaled": "qs_scaled_pa",
               "instantaneous": "peak_pressure_pa", "sampled": "sampled_peak_pa", "footprint": "footprint_peak_pa",
               "peak_force": "peak_force_n_per_m", "impulse": "impulse_n_s_per_m"}
+# BASE's grid-convergence index of each quantity (report.py, from the study's nearest scene)
+GCI = {"impact_stage": "gci_impact_stage", "quasi_static": "gci_quasi_static_peak",
+       "quasi_static_scaled": "gci_quasi_static_scaled", "instantaneous": "gci_peak_pressure",
+       "peak_force": "gci_peak_force", "impulse": "gci_impulse"}
+BAND_FLOOR = 0.02  # the band of a quantity whose GCI is smaller: 2%
 
 
 def _table(root: Path, label: str) -> pd.DataFrame:
@@ -53,17 +62,30 @@ def compare_sweeps(base: str | Path, other: str | Path) -> tuple[pd.DataFrame, d
     a summary: per solver and v0 the median ratio of each quantity, and the unmatched counts)."""
     a, b = _table(Path(base), "BASE"), _table(Path(other), "OTHER")
     cols = [c for c in QUANTITIES.values() if c in a.columns and c in b.columns]
-    m = a[KEY + ["case"] + cols].merge(b[KEY + ["case"] + cols], on=KEY, suffixes=("_base", "_other"))
+    gcis = [GCI[n] for n, c in QUANTITIES.items() if c in cols and GCI.get(n) in a.columns]
+    m = a[KEY + ["case"] + cols + gcis].merge(b[KEY + ["case"] + cols], on=KEY, suffixes=("_base", "_other"))
     for name, col in QUANTITIES.items():
         if col in cols:
             m[f"{name}_ratio"] = m[f"{col}_other"] / m[f"{col}_base"].replace(0.0, np.nan)
+    band = {}
+    for name, col in QUANTITIES.items():
+        if col in cols and GCI.get(name) in gcis:
+            limit = m[GCI[name]].clip(lower=BAND_FLOOR)
+            ok = (m[f"{name}_ratio"] - 1.0).abs() <= limit
+            m[f"{name}_within_band"] = ok
+            known = m[GCI[name]].notna() & m[f"{name}_ratio"].notna()
+            band[name] = {"within": int((ok & known).sum()), "of": int(known.sum())}
     m = m.sort_values(KEY).reset_index(drop=True)
     ratios = [f"{n}_ratio" for n, c in QUANTITIES.items() if c in cols]
     medians = {f"{s} v0={v:g}": {r[:-6]: float(g[r].median()) for r in ratios}
                for (s, v), g in m.groupby(["solver", "v0"])}
+    sign = np.where(m["angle_deg"] > 0, "alpha>0", "alpha<=0")
+    by_sign = {f"{s} {k}": {r[:-6]: float(g[r].median()) for r in ratios}
+               for (s, k), g in m.groupby([m["solver"], sign])}
     summary = {"base": str(base), "other": str(other), "n_pairs": int(len(m)),
                "only_in_base": int(len(a) - len(m)), "only_in_other": int(len(b) - len(m)),
-               "median_ratio_other_over_base": medians}
+               "median_ratio_other_over_base": medians, "median_ratio_by_sign_of_alpha": by_sign,
+               "within_gci_band_or_2pct": band}
     return m, summary
 
 
@@ -85,7 +107,12 @@ def write_comparison(table: pd.DataFrame, summary: dict, out: str | Path) -> dic
 def format_comparison(summary: dict) -> str:
     lines = [f"{summary['n_pairs']} cases in both ({summary['only_in_base']} only in {summary['base']}, "
              f"{summary['only_in_other']} only in {summary['other']}); median ratio other / base:"]
-    for group, med in summary["median_ratio_other_over_base"].items():
-        lines.append(f"  {group:10s} " + ", ".join(f"{k} {v:.2f}" for k, v in med.items()))
+    for group, med in list(summary["median_ratio_other_over_base"].items()) + list(
+            summary.get("median_ratio_by_sign_of_alpha", {}).items()):
+        lines.append(f"  {group:13s} " + ", ".join(f"{k} {v:.3f}" for k, v in med.items()))
+    band = summary.get("within_gci_band_or_2pct") or {}
+    if band:
+        lines.append("within base's GCI band or 2%: "
+                     + ", ".join(f"{k} {v['within']}/{v['of']}" for k, v in band.items()))
     lines.append(f"  every case: {summary['file']}")
     return "\n".join(lines)

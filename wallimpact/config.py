@@ -165,10 +165,18 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
               "velocity divergence of full cells (0: none; above 0.25 the explicit step is unstable "
               "at cfl = 0.5).", "", 0.0, 0.25),
         Field("pressure", "str", "explicit", "Time integration of the acoustic pressure: explicit (symplectic "
-              "Euler, dt = cfl * dx / (c0 + max|u|)) or implicit (a theta-scheme, the new pressure from a "
-              "Helmholtz solve, dt = min(acoustic_cfl * dx / (c0 + max|u|), cfl * dx / max|u|); vof.damping "
-              "unused). Explicit is the more accurate at equal cost on the paper scene: docs/solvers/vof.md, "
-              "'Explicit or semi-implicit pressure'.", choices=("explicit", "implicit")),
+              "Euler, dt = cfl * dx / (c0 + max|u|)), split (split-explicit: the mass transport, advection and "
+              "velocity extension once per advective step dt = min(substeps * cfl * dx / (c0 + max|u|), "
+              "flow_cfl * dx / max|u|), the pressure gradient, divergence and equation of state on the acoustic "
+              "substeps of the explicit step) or implicit (a theta-scheme, the new pressure from a Helmholtz solve, "
+              "dt = min(acoustic_cfl * dx / (c0 + max|u|), cfl * dx / max|u|); vof.damping unused). "
+              "docs/solvers/vof.md compares them.", choices=("explicit", "split", "implicit")),
+        Field("substeps", "int", 8, "vof.pressure = split: the most acoustic substeps per advective step (1: "
+              "the explicit step's cost and nearly its results).", "", 1, 256),
+        Field("flow_cfl", "float", 0.05, "vof.pressure = split: the largest flow Courant number max|u| dt / dx "
+              "of the advective step: the interface moves at most this fraction of a cell while the substeps "
+              "use the PLIC geometry of the step's start (a square carried diagonally keeps its shape within "
+              "the explicit step's 3% at 0.05; 3.6% at 0.1).", "", 0.0, 0.5, lo_open=True),
         Field("acoustic_cfl", "float", 4.0, "vof.pressure = implicit: acoustic Courant number c0 dt / dx of "
               "the step (the flow Courant number stays below vof.cfl). The upper bound is the measured stability "
               "limit (paper scene, alpha = 0, v0 = 4 m/s, dx = 0.02 m, c0 = 1400 m/s, theta = 0.5, against the "
@@ -188,7 +196,7 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
               "off from the open air is an adiabatic pocket, p = p_atm ((V_atm/V)^gamma - 1), applied as the "
               "liquid's free-surface pressure and felt by the wall inside it), or auto (adiabatic in a scene that "
               "can trap air: a custom scene, or the paper's scene at alpha > 0; none at alpha <= 0, where the "
-              "liquid seals nothing, with the VOF solver's semi-implicit pressure, and with the SPH solver, "
+              "liquid seals nothing, with the VOF solver's semi-implicit or split pressure, and with the SPH solver, "
               "which has no air model yet).",
               choices=("none", "adiabatic", "auto")),
         Field("p_atm", "float", 101325.0, "The atmospheric pressure the air is sealed at.", "Pa", 1.0, 1.0e7),
@@ -231,9 +239,12 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
 # of before: at that value a key is left out of a case's hash, so stored results stay valid.
 HASH_NEUTRAL = {("run", "stop_after_contact"): 0.0}
 
-# VOF keys that only the semi-implicit pressure reads (with vof.pressure = explicit they are
-# left out of a case's hash, with vof.pressure itself).
-IMPLICIT_ONLY = ("pressure", "acoustic_cfl", "theta", "solver_rtol")
+# VOF keys that only one time integration of the pressure reads: they are left out of the hash
+# of a case that uses another one (with vof.pressure itself for the explicit step), so results
+# stored before a key existed remain valid.
+IMPLICIT_ONLY = ("acoustic_cfl", "theta", "solver_rtol")
+SPLIT_ONLY = ("substeps", "flow_cfl")
+UNUSED_BY = {"explicit": ("pressure",) + IMPLICIT_ONLY + SPLIT_ONLY, "implicit": SPLIT_ONLY, "split": IMPLICIT_ONLY}
 
 
 def _section_dataclass_repr(section: str, values: dict) -> str:
@@ -311,8 +322,8 @@ class Config:
         if not air_active(tree):  # no pocket can seal: the results are those of no air model
             tree.pop("air", None)
         vof = tree.get("vof")
-        if vof is not None and vof.get("pressure") == "explicit":
-            for key in IMPLICIT_ONLY:  # unused by the explicit step (results stored before it existed stay valid)
+        if vof is not None:
+            for key in UNUSED_BY[vof.get("pressure", "explicit")]:  # unused by this case's time integration
                 vof.pop(key, None)
         text = json.dumps(tree, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -335,8 +346,8 @@ def air_active(tree: dict) -> bool:
         return True
     if tree.get("solver") == "sph":
         return False  # the SPH solver has no air model yet (auto means none there)
-    if tree.get("solver") == "vof" and tree.get("vof", {}).get("pressure") == "implicit":
-        return False  # the semi-implicit pressure solve has no pockets (auto means none there)
+    if tree.get("solver") == "vof" and tree.get("vof", {}).get("pressure") in ("implicit", "split"):
+        return False  # the semi-implicit and split steps have no pockets (auto means none there)
     sc = tree["scene"]
     return sc["kind"] == "custom" or sc["angle_deg"] > 0
 
@@ -662,9 +673,10 @@ def _check_cross(m: dict):
     if m["air"]["model"] == "adiabatic" and m["solver"] == "sph":
         _fail("air.model", m["air"]["model"], "none or auto with the SPH solver (its air model is not built yet: "
               "trapped air is modelled by the VOF solver)")
-    if m["air"]["model"] == "adiabatic" and m["solver"] == "vof" and m["vof"]["pressure"] == "implicit":
-        _fail("air.model", m["air"]["model"], "none or auto with vof.pressure = implicit (the semi-implicit "
-              "pressure solve has no air pockets: use the explicit step)")
+    if m["air"]["model"] == "adiabatic" and m["solver"] == "vof" and m["vof"]["pressure"] in ("implicit", "split"):
+        _fail("air.model", m["air"]["model"], f"none or auto with vof.pressure = {m['vof']['pressure']} (only the "
+              "explicit step has air pockets: a pocket's pressure held over the split step's substeps lags its "
+              "surface and tears it; use vof.pressure = explicit)")
     if m["run"]["stop_after_contact"] > 0 and (scene["kind"] != "wall_impact" or not scene["v0"] > 0):
         _fail("run.stop_after_contact", m["run"]["stop_after_contact"],
               "0 unless scene.kind is wall_impact with scene.v0 > 0 (it is measured in h0/v0)")

@@ -223,6 +223,7 @@ def run_case(config: Config, out_dir: str | Path | None = "results/runs", progre
         "rho0_c0_v0_pa": config.fluid.rho0 * config.fluid.c0 * scene.v0 if scene.v0 is not None else None,
         solver.element_name: solver.n_elements,
         "n_steps": solver.n_steps,
+        **({"n_acoustic_steps": solver.n_substeps} if getattr(solver, "split", False) else {}),
         "t_end_s": solver.time,
         "stopped_by": sim.stopped_by,
         "wall_time_s": wall_time,

@@ -137,7 +137,9 @@ def format_summary(s: dict) -> str:
         else:
             lines.append("trapped air            none sealed")
     lines += [
-        f"{n_key.replace('n_', '')}: {s[n_key]}, steps: {s['n_steps']}, wall time {s['wall_time_s']:.1f} s, "
+        f"{n_key.replace('n_', '')}: {s[n_key]}, steps: {s['n_steps']}"
+        + (f" ({s['n_acoustic_steps']} acoustic)" if "n_acoustic_steps" in s else "")
+        + f", wall time {s['wall_time_s']:.1f} s, "
         f"stopped by {s.get('stopped_by', 'run.t_end')} at t = {s.get('t_end_s', float('nan')):.4g} s",
         f"mass change {s['mass_relative_change']:.1e}, max |rho/rho0-1| {s['max_density_error']:.2e}",
     ]

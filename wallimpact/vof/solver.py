@@ -134,6 +134,9 @@ class VOFSolver:
         self.cfl = vof.cfl
         self.damping = vof.damping
         self.implicit = vof.pressure == "implicit"
+        self.split = vof.pressure == "split"
+        self.substeps = vof.substeps
+        self.flow_cfl = vof.flow_cfl
         self.acoustic_cfl = vof.acoustic_cfl
         self.theta = vof.theta
         self.rho_min = f.rho0 - vof.tension / (f.c0 * f.c0)
@@ -205,6 +208,15 @@ class VOFSolver:
             self._v_old = np.zeros_like(self.v)
             self._ub = np.zeros_like(self.u)
             self._vb = np.zeros_like(self.v)
+        if self.split:  # the substeps' work arrays (kernels.acoustic)
+            self._zero_p = np.zeros(g.shape)
+            self._wu = np.zeros(self.u.shape + (2,))
+            self._wv = np.zeros(self.v.shape + (2,))
+            self._Fs = np.zeros(g.shape)
+            self._Fs_new = np.zeros(g.shape)
+            self._fu = np.zeros_like(self.u)
+            self._fv = np.zeros_like(self.v)
+        self.n_substeps = 0
         # Trapped air (wallimpact.air): the void's pressure per cell, 0 in the open air.
         self._pv = np.zeros(g.shape)
         self._air_band = np.zeros(g.shape, dtype=np.int8)
@@ -222,6 +234,8 @@ class VOFSolver:
         self.n_steps = 0
         self.timers = {"setup": time.perf_counter() - t0, "momentum": 0.0, "pressure_solve": 0.0,
                        "extrapolation": 0.0, "advection": 0.0, "state": 0.0, "probes": 0.0}
+        if self.split:
+            self.timers["acoustic"] = 0.0
         self._err, self._bad = self._state()
         if self.air is not None:
             self._update_air()
@@ -232,10 +246,19 @@ class VOFSolver:
     def n_elements(self) -> int:
         return int(self.grid.nx * self.grid.ny)
 
+    def _acoustic_dt(self) -> float:
+        """The explicit (and the split step's substep) limit cfl dx / (c0 + max|u|)."""
+        return self.cfl * self.dx / (self.c0 + self._vmax)
+
     def stable_dt(self) -> float:
-        """Explicit: dt = cfl dx / (c0 + max|u|); implicit: min(acoustic_cfl dx / (c0 + max|u|),
-        cfl dx / max|u|); both at most dx^2 / (4 nu)."""
-        if self.implicit:
+        """Explicit: dt = cfl dx / (c0 + max|u|); split: min(substeps cfl dx / (c0 + max|u|),
+        flow_cfl dx / max|u|) (at least one substep); implicit: min(acoustic_cfl dx / (c0 + max|u|),
+        cfl dx / max|u|); all at most dx^2 / (4 nu)."""
+        if self.split:
+            dt = self.substeps * self._acoustic_dt()
+            if self._vmax > 0.0:
+                dt = max(min(dt, self.flow_cfl * self.dx / self._vmax), self._acoustic_dt())
+        elif self.implicit:
             dt = self.acoustic_cfl * self.dx / (self.c0 + self._vmax)
             if self._vmax > 0.0:
                 dt = min(dt, self.cfl * self.dx / self._vmax)
@@ -302,14 +325,15 @@ class VOFSolver:
             self._vsplit = np.zeros(threads + 1, dtype=np.int64)
         K.balanced_split(self._rows, self._split)
         K.balanced_split(vrows, self._vsplit)
+        step = self._split_step if self.split else self._step
         if threads > 1 and n_active < MIN_PARALLEL_CELLS:
             numba.set_num_threads(1)  # a small region: the thread pool's start-up costs more than it saves
             try:
-                self._step(dt, vrows)
+                step(dt, vrows)
             finally:
                 numba.set_num_threads(threads)
         else:
-            self._step(dt, vrows)
+            step(dt, vrows)
 
     def _step(self, dt: float, vrows) -> None:
         g = self.grid
@@ -366,8 +390,66 @@ class VOFSolver:
         self.timers["state"] += t4 - t3
         self.time += dt
         self.n_steps += 1
+        self.n_substeps += 1
         self._bad = int(bad) + (0 if math.isfinite(self._vmax) else 1)
         if self.air is not None and not self._bad and self.n_steps % AIR_EVERY == 0:
+            t5 = time.perf_counter()
+            self._update_air()
+            self.timers["air"] = self.timers.get("air", 0.0) + time.perf_counter() - t5
+
+    def _split_step(self, dt: float, vrows) -> None:
+        """One split-explicit step (``vof.pressure = split``; kernels.acoustic): the slow momentum
+        terms (advection, gravity, viscosity) over dt, held as a tendency; the liquid's weights
+        (each donor's density, or rho0 times its PLIC strip's liquid fraction) from the volume
+        fractions of the start of the step; then n acoustic substeps of dt / n (n the fewest that
+        keep each within the explicit step's limit), each the face velocities from the pressure,
+        the mass fluxes of all faces and the equation of state; then the velocity extension, the
+        volume fractions and the equation of state with its held flags.  The air pockets are
+        updated after every step."""
+        g = self.grid
+        t0 = time.perf_counter()
+        n = max(1, math.ceil(dt / self._acoustic_dt() * (1.0 - 1e-12)))
+        dtau = dt / n
+        K.momentum(self.u, self.v, self._zero_p, self.F, g.au, g.av, dt, self.dx, self.rho0, self.g, self.nu,
+                   FULL, THETA_MIN, FEPS, self._un, self._vn, self._code_u, self._code_v, vrows, self._vsplit)
+        K.slow_tendency(self.u, self._un, self._code_u, dt, vrows, 0, self._vsplit)
+        K.slow_tendency(self.v, self._vn, self._code_v, dt, vrows, 1, self._vsplit)
+        K.damped_pressure(self.p, self.F, self.u, self.v, g.au, g.av, g.vol_c, self.dx, self.rho0, self.c0,
+                          self.damping, FULL, self._pd, vrows, self._vsplit)
+        K.copy_region(self.F, self._Fs, self._rows, self._split)
+        K.donor_densities(self.F, g.vol, g.nbr, self.held, self.rho, self.rho0, self.u, self.v, dt, self.dx,
+                          self._wu, self._wv, self._rows, self._split)
+        t1 = time.perf_counter()
+        for _ in range(n):
+            K.acoustic_faces(self.u, self.v, self._un, self._vn, self._pd, self._Fs, self._code_u, self._code_v, dtau,
+                             self.dx, self.rho0, FULL, THETA_MIN, vrows, self._vsplit)
+            self.escaped_mass += K.acoustic_fluxes(
+                self.M, self.u, self.v, g.au, g.av, self.F, self.held, self._Fs, self.rho0, self._code_u, self._code_v,
+                self._wu, self._wv, self.dx, dtau, self._fu, self._fv, self._colerr, self._rows, self._split)
+            K.acoustic_cells(self.M, self.u, self.v, g.au, g.av, g.vol_c, self.held, self._code_u, self._code_v,
+                             self._fu, self._fv, self.dx, dtau, self.rho0, self.c0, self.rho_min, self.damping, self.p,
+                             self._pd, self._pv, self._air_band, self._Fs, self._Fs_new, self._rows, self._split)
+            self._Fs, self._Fs_new = self._Fs_new, self._Fs
+        t2 = time.perf_counter()
+        vu = K.extrapolate(self.u, self.u, g.au, self._code_u, N_PASS, self._gen_u, self._v_extra, vrows, 0,
+                           self._colmax, self._vsplit)
+        vv = K.extrapolate(self.v, self.v, g.av, self._code_v, N_PASS, self._gen_v, self._v_extra, vrows, 1,
+                           self._colmax, self._vsplit)
+        self._vmax = max(vu, vv)
+        t3 = time.perf_counter()
+        K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._rows,
+                          self._ext, self._split)
+        self._err, bad = self._state()
+        t4 = time.perf_counter()
+        self.timers["momentum"] += t1 - t0
+        self.timers["acoustic"] += t2 - t1
+        self.timers["extrapolation"] += t3 - t2
+        self.timers["state"] += t4 - t3
+        self.time += dt
+        self.n_steps += 1
+        self.n_substeps += n
+        self._bad = int(bad) + (0 if math.isfinite(self._vmax) else 1)
+        if self.air is not None and not self._bad:
             t5 = time.perf_counter()
             self._update_air()
             self.timers["air"] = self.timers.get("air", 0.0) + time.perf_counter() - t5

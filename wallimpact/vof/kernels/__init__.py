@@ -32,6 +32,14 @@ dx = 0.01 m, t = 0.06 s; results bit-identical before and after each change):
 """
 
 # The kernels by section; the driver reads them as one namespace (``from . import kernels as K``).
+from .acoustic import (  # noqa: F401
+    acoustic_cells,
+    acoustic_faces,
+    acoustic_fluxes,
+    copy_region,
+    donor_densities,
+    slow_tendency,
+)
 from .air import (  # noqa: F401
     apply_pockets,
     label_voids,

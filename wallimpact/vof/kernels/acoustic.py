@@ -1,0 +1,318 @@
+"""The acoustic substeps of the split-explicit step (``vof.pressure = split``).
+
+Split-explicit (multirate) time integration as in compressible atmospheric models (Klemp &
+Wilhelmson 1978; Wicker & Skamarock 2002, the scheme of WRF): the slow terms of the momentum
+equation (advection, gravity, viscosity) are evaluated once per advective step and held as a
+tendency, while the fast acoustic terms (the pressure gradient, the divergence and the
+equation of state) are stepped forward-backward on small substeps, the velocity first from the
+pressure, then the density from the new velocity.  The divergence damping of the substeps is
+the explicit step's bulk viscosity (:func:`wallimpact.vof.kernels.state.damped_pressure`).
+
+Here the substeps touch only the faces that carry a pressure gradient (code 2) and the full
+(held) cells; the PLIC geometry, the volume fractions and the void boundary stay as they were
+at the start of the advective step, and the liquid mass itself is moved once per advective step
+by the geometric transport, with the velocity averaged over the substeps (mass-consistent:
+in the interior of the liquid the transported mass changes by what the substeps' density did,
+up to the density variation of the donors within the step).
+"""
+
+from __future__ import annotations
+
+from numba import njit, prange
+
+from ...jit import PARALLEL, SERIAL
+from .momentum import _grad_p
+from .plic import _normal_mirrored, _normal_open, strip_area
+from .region import _u_range, _v_range
+from .state import SURFACE_MARGIN, _interior
+
+
+@njit(**PARALLEL)
+def slow_tendency(w, wn, code, dt, rows, axis, split):
+    """Turn the momentum update without pressure gradient, ``wn`` = w + dt R, into the slow
+    tendency R (in place) and set the substeps' start velocity (w on faces with a code, 0 on the
+    others, as the momentum update gives them); over the faces of the velocity region ``rows``
+    (``axis`` 0: u faces, 1: v faces)."""
+    n0 = w.shape[0]
+    inv = 1.0 / dt
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else n0
+        for i in range(split[ck], i_hi):
+            j0, j1 = _u_range(rows, i) if axis == 0 else _v_range(rows, i)
+            for j in range(j0, j1):
+                if code[i, j] == 0:
+                    wn[i, j] = 0.0
+                    w[i, j] = 0.0
+                else:
+                    wn[i, j] = (wn[i, j] - w[i, j]) * inv
+
+
+@njit(**PARALLEL)
+def acoustic_faces(u, v, ru, rv, pd, F, code_u, code_v, dt, dx, rho0, full, theta_min, rows, split):
+    """One acoustic substep of the face velocities, in place: w += dt (R - grad(pd) / rho0) on
+    the wet faces (code > 0) with a pressure gradient, w += dt R on the other wet ones; faces
+    without a code stay 0.  ``F`` is the substeps' volume fraction (``Fs`` of
+    :func:`acoustic_cells`), and a face has a pressure gradient where the momentum update would
+    give it one with these fractions (next to a full cell or between two at least half full;
+    the ghost-fluid gradient of :func:`wallimpact.vof.kernels.momentum._grad_p`): a cell that
+    fills, or empties, during the step pushes on its faces from that substep on.  The domain
+    edges let liquid out, never in (as :func:`wallimpact.vof.kernels.momentum.momentum`).
+    Parallel over i: each face writes only itself and reads only pd and F."""
+    nx, ny = F.shape
+    inv_rho = 1.0 / rho0
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx + 1
+        for i in range(split[ck], i_hi):
+            if i == 0 or i == nx:
+                continue  # edge faces below, from the inner ones
+            j0, j1 = _u_range(rows, i)
+            for j in range(j0, j1):
+                if code_u[i, j] == 0:
+                    continue
+                x = u[i, j] + dt * ru[i, j]
+                fa = F[i - 1, j]
+                fb = F[i, j]
+                if (fa >= 0.5 and fb >= 0.5) or fa >= full or fb >= full:
+                    x -= dt * inv_rho * _grad_p(pd[i - 1, j], pd[i, j], fa, fb, dx, full, theta_min)
+                u[i, j] = x
+    for ie in (0, nx):
+        inner = 1 if ie == 0 else nx - 1
+        j0, j1 = _u_range(rows, ie)
+        for j in range(j0, j1):
+            if code_u[ie, j] > 0:
+                x = 0.0
+                if nx > 1:
+                    x = min(u[inner, j], 0.0) if ie == 0 else max(u[inner, j], 0.0)
+                u[ie, j] = x
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            j0, j1 = _v_range(rows, i)
+            for j in range(max(j0, 1), min(j1, ny)):
+                if code_v[i, j] == 0:
+                    continue
+                x = v[i, j] + dt * rv[i, j]
+                fa = F[i, j - 1]
+                fb = F[i, j]
+                if (fa >= 0.5 and fb >= 0.5) or fa >= full or fb >= full:
+                    x -= dt * inv_rho * _grad_p(pd[i, j - 1], pd[i, j], fa, fb, dx, full, theta_min)
+                v[i, j] = x
+            if j1 > j0 and j0 == 0 and code_v[i, 0] > 0:
+                x = min(v[i, 1], 0.0) if ny > 1 else 0.0
+                v[i, 0] = x
+            if j1 > j0 and j1 == ny + 1 and code_v[i, ny] > 0:
+                x = max(v[i, ny - 1], 0.0) if ny > 1 else 0.0
+                v[i, ny] = x
+
+
+@njit(**SERIAL)
+def _strip_fraction(mx, my, f, w, dt, dx, axis, high):
+    """The liquid fraction of the strip of a cell of volume fraction f (0 < f < 1) and PLIC normal
+    (mx, my) along its face on the ``high`` or low side of ``axis``, of the width the face velocity
+    w sweeps in dt (at least 1% of a cell): what the geometric transport takes from the cell
+    through that face, per unit of swept volume.  Scalars only (see strip_area)."""
+    s = min(max(abs(w) * dt / dx, 0.01), 1.0)
+    return min(strip_area(mx, my, f, s, axis, high) / s, 1.0)
+
+
+@njit(**PARALLEL)
+def donor_densities(F, vol, nbr, held, rho, rho0, u, v, dt, dx, wu, wv, rows, split):
+    """The liquid mass each cell of ``rows`` gives through each of its faces per unit of swept
+    volume during the advective step: its density (``rho``, of the start of the step) for a full
+    (held) cell; rho0 times the liquid fraction of its PLIC strip along the face for the others
+    (:func:`_strip_fraction`, with the Youngs normal of the geometric transport and the face
+    velocities of the start of the step: what that transport would take from it).
+    ``wu`` [nx+1, ny, 2]: index 0 for a flow toward +x (the donor is the cell on the face's low
+    side), 1 toward -x; ``wv`` likewise in y.  At the back of a moving column the strip at the
+    liquid's side is full however little the cell holds: a weight of F there made the column's
+    last full cell expand on every step.  Each entry is written by its donor only, so the loop
+    has no race; the entries of donors outside ``rows`` are not written (:func:`acoustic_fluxes`
+    reads them only from donors that held liquid at the start of the step, which are inside)."""
+    nx, ny = F.shape
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            for j in range(rows[i, 0], rows[i, 1]):
+                if held[i, j] == 1:
+                    r = rho[i, j]
+                    wu[i, j, 1] = r
+                    wu[i + 1, j, 0] = r
+                    wv[i, j, 1] = r
+                    wv[i, j + 1, 0] = r
+                    continue
+                f = F[i, j]
+                if f <= 1e-6 or f >= 1.0 - 1e-6:  # empty, a trace, or all but full: no geometry to reconstruct
+                    r = rho0 * min(max(f, 0.0), 1.0)
+                    wu[i, j, 1] = r
+                    wu[i + 1, j, 0] = r
+                    wv[i, j, 1] = r
+                    wv[i, j + 1, 0] = r
+                    continue
+                if nbr[i, j]:
+                    mx, my = _normal_open(F, i, j)
+                else:
+                    mx, my = _normal_mirrored(F, vol, i, j)
+                wu[i, j, 1] = rho0 * _strip_fraction(mx, my, f, u[i, j], dt, dx, 0, False)
+                wu[i + 1, j, 0] = rho0 * _strip_fraction(mx, my, f, u[i + 1, j], dt, dx, 0, True)
+                wv[i, j, 1] = rho0 * _strip_fraction(mx, my, f, v[i, j], dt, dx, 1, False)
+                wv[i, j + 1, 0] = rho0 * _strip_fraction(mx, my, f, v[i, j + 1], dt, dx, 1, True)
+
+
+@njit(**SERIAL)
+def _weight(wgt, held, fs, rho0):
+    """A donor's weight this substep: that of the start of the step (``donor_densities``), or
+    rho0 for a cell that was not held then but is full now (``fs`` = 1, from the last substep):
+    its strip's fraction no longer says what it gives, and keeping it made such a cell give too
+    little, compress, and leave its receivers to cavitate (a foam of cells at F ~ 0.95 after
+    the impact with 16 substeps)."""
+    return rho0 if held == 0 and fs >= 1.0 else wgt
+
+
+@njit(**PARALLEL)
+def acoustic_fluxes(M, u, v, au, av, F, held, Fs, rho0, code_u, code_v, wu, wv, dx, dt, fu, fv, colesc, rows, split):
+    """The mass fluxes of one acoustic substep (kg per metre of width and second, per dx), from
+    the new face velocities: on every wet face (code > 0) the volume flux u a times its donor's
+    weight (:func:`_weight`) and its donor's ratio, into ``fu`` [nx+1, ny] and ``fv`` [nx, ny+1];
+    nothing comes in through the domain's edges.  A donor's ratio is the share of its outflow it
+    can give, min(1, M / (outflow dt dx)), for a cell that was not held at the start of the step
+    (a film may hold less than its strip's weight lets out over the whole step), 1 for a held one
+    (its outflow is a few thousandths of its content); as the limiter of the geometric sweep
+    (:func:`wallimpact.vof.kernels.transport.sweep`), so M stays >= 0.  Returns the mass that left
+    through the domain's edges in dt.
+
+    Each face is written by one cell: its donor, or, with no flow, the cell on its low side (a
+    domain edge's face by its cell; au, av = 0 gives no flow), so the loop over the cells of ``rows`` (which holds both
+    cells of every wet face) has no race; faces without a code are not written and not read."""
+    nx, ny = F.shape
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            esc = 0.0
+            for j in range(rows[i, 0], rows[i, 1]):
+                h = held[i, j]
+                fs = Fs[i, j]
+                # the volume fluxes out of the cell through its four faces (0 if in, or no code)
+                wl = min(u[i, j] * au[i, j], 0.0) if code_u[i, j] > 0 else 0.0
+                wr = max(u[i + 1, j] * au[i + 1, j], 0.0) if code_u[i + 1, j] > 0 else 0.0
+                wb = min(v[i, j] * av[i, j], 0.0) if code_v[i, j] > 0 else 0.0
+                wt = max(v[i, j + 1] * av[i, j + 1], 0.0) if code_v[i, j + 1] > 0 else 0.0
+                ml = wl * _weight(wu[i, j, 1], h, fs, rho0)
+                mr = wr * _weight(wu[i + 1, j, 0], h, fs, rho0)
+                mb = wb * _weight(wv[i, j, 1], h, fs, rho0)
+                mt = wt * _weight(wv[i, j + 1, 0], h, fs, rho0)
+                r = 1.0
+                if h == 0:
+                    out = (mr - ml + mt - mb) * dt * dx
+                    m = M[i, j]
+                    if F[i, j] <= 0.0:
+                        r = 0.0  # held no liquid at the start of the step: it has no weight to give
+                    elif out > m:
+                        r = max(m, 0.0) / out
+                # the faces it gives through, the resting faces on its high side, and the domain's
+                # edges (their inflow is 0)
+                if code_u[i, j] > 0 and (u[i, j] < 0.0 or i == 0):
+                    fu[i, j] = ml * r
+                    if i == 0:
+                        esc -= ml * r
+                if code_u[i + 1, j] > 0 and (u[i + 1, j] >= 0.0 or i == nx - 1):
+                    fu[i + 1, j] = mr * r
+                    if i == nx - 1:
+                        esc += mr * r
+                if code_v[i, j] > 0 and (v[i, j] < 0.0 or j == 0):
+                    fv[i, j] = mb * r
+                    if j == 0:
+                        esc -= mb * r
+                if code_v[i, j + 1] > 0 and (v[i, j + 1] >= 0.0 or j == ny - 1):
+                    fv[i, j + 1] = mt * r
+                    if j == ny - 1:
+                        esc += mt * r
+            colesc[i] = esc * dt * dx
+    lost = 0.0
+    for i in range(nx):
+        if rows[i, 1] > rows[i, 0]:
+            lost += colesc[i]
+    return lost
+
+
+@njit(**PARALLEL)
+def acoustic_cells(M, u, v, au, av, vol_c, held, code_u, code_v, fu, fv, dx, dt, rho0, c0, rho_min, alpha, p, pd, pv,
+                   band, Fs, Fs_new, rows, split):
+    """One acoustic substep of the cells of the liquid region, in place: their mass from the
+    face fluxes of :func:`acoustic_fluxes`, then their pressure by the equation of state, the
+    damped pressure of the next substep (pd = p - alpha rho0 c0 dx div u) and the volume fraction
+    the next substep's pressure gradient and fluxes see.
+
+    These fluxes are the whole transport of the step: every cell sees all its fluxes on every
+    substep, so its pressure is that of the mass it holds and the equation of state at the end
+    of the step continues it without a jump.  (Moving some faces by the geometric sweep at the
+    end of the step instead left their cells without those fluxes during the substeps: the cell
+    ahead of a moving block's front, filled from behind and emptied only at the end, was
+    compressed on every step and braked the block.  At c0 = 1400 m/s a thousandth of the mass a
+    face moves in a step is a pressure of ~0.4 bar.)
+
+    A cell is full by the rule of :func:`wallimpact.vof.kernels.state.equation_of_state` (its
+    pressure above the void's, or, if it has been full since the start of the step, inside the
+    liquid and above the tension: a cell that cavitated must fill to rho0 again, as across steps),
+    so a cell that fills during the step pushes back from that substep on.  Its substep volume
+    fraction is 1 when full, else its mass over rho0 times its capacity (just below 1 at most),
+    what the equation of state would give it.  ``Fs`` is that of the last substep and ``Fs_new``
+    receives this one's (the caller swaps them): a cell's fullness is read by its neighbours'
+    fluxes and pressure gradients, so it is not written in place.  (Without the substep
+    fullness a cell that fills within the step stays at p = 0 until its end and is overfilled by
+    up to the step's flow Courant number: a checkerboard of over- and under-full cells grew at
+    the back of a water-hammer column with 8 substeps.)  Parallel over i: each cell writes only
+    itself; a face's flux is one value read by both its cells, so the mass is conserved to
+    round-off."""
+    nx, ny = held.shape
+    c2 = c0 * c0
+    tension = c2 * (rho0 - rho_min)
+    kd = alpha * rho0 * c0
+    area = dx * dx
+    k = dt * dx
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            for j in range(rows[i, 0], rows[i, 1]):
+                vc = vol_c[i, j]
+                if vc <= 0.0:
+                    continue
+                fl = fu[i, j] if code_u[i, j] > 0 else 0.0
+                fr = fu[i + 1, j] if code_u[i + 1, j] > 0 else 0.0
+                fb = fv[i, j] if code_v[i, j] > 0 else 0.0
+                ft = fv[i, j + 1] if code_v[i, j + 1] > 0 else 0.0
+                m = M[i, j] - k * (fr - fl + ft - fb)
+                if m < 0.0:
+                    m = 0.0  # round-off of an emptied donor (~1e-20): the limiter gave what it held
+                M[i, j] = m
+                div = (u[i + 1, j] * au[i + 1, j] - u[i, j] * au[i, j] + v[i, j + 1] * av[i, j + 1]
+                       - v[i, j] * av[i, j]) / vc
+                r = m / (vc * area)
+                q = pv[i, j]
+                if band[i, j] == 1:
+                    margin = abs(q) + (min(tension, SURFACE_MARGIN * rho0 * c2) if q > 0.0 else 0.0)
+                    full = r >= rho0 + (q - margin) / c2
+                else:
+                    full = r >= rho0
+                if (not full and Fs[i, j] >= 1.0 and held[i, j] == 1 and r >= rho_min and rho_min < rho0
+                        and _interior(held, au, av, i, j)):
+                    full = True  # full inside the liquid, in tension: only while it has not cavitated
+                if full:
+                    pc = c2 * (r - rho0)
+                    p[i, j] = pc
+                    pd[i, j] = pc - kd * div
+                    Fs_new[i, j] = 1.0
+                else:
+                    p[i, j] = q
+                    pd[i, j] = q
+                    Fs_new[i, j] = min(max(r / rho0, 0.0), 1.0 - 1e-8)
+
+
+@njit(**PARALLEL)
+def copy_region(src, dst, rows, split):
+    """dst = src over the cells of the region ``rows``."""
+    nx = src.shape[0]
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            for j in range(rows[i, 0], rows[i, 1]):
+                dst[i, j] = src[i, j]
