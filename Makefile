@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run table1 table1-air table1-vof-paper table1-paper study impact-study air-study figures docs test test-slow bench lint clean
+.PHONY: install run table1 table1-air table1-vof-paper table1-vof-split table1-paper study impact-study air-study figures docs test test-slow bench lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -33,6 +33,12 @@ table1-air: $(STAMP)
 ## results/table1_vof_paper/.
 table1-vof-paper: $(STAMP)
 	$(BIN)/wallimpact sweep configs/table1_vof_paper.yaml --out results --uncertainty $(GCI)
+
+## The same with the split-explicit VOF step (vof.pressure: split), compared case by case with the
+## explicit step's results: results/table1_vof_split/.
+table1-vof-split: $(STAMP)
+	$(BIN)/wallimpact sweep configs/table1_vof_split.yaml --out results --uncertainty $(GCI)
+	$(BIN)/wallimpact compare results/table1_vof_paper results/table1_vof_split
 
 ## The same at the paper's resolution (days of CPU on 2 cores).
 table1-paper: $(STAMP)

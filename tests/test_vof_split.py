@@ -23,7 +23,7 @@ def _hammer(over):
     solver, rec, _ = _run(cfg)
     res = rec.result(0.005)["series"]
     t = res["time"]
-    return solver, res["pressure_mean"][(t > 0.01) & (t < 0.085)].mean()
+    return solver, res["pressure_mean"][(t > 0.01) & (t < 0.085)].mean(), rec
 
 
 @pytest.mark.parametrize("substeps", [1, 8, 32])
@@ -34,13 +34,16 @@ def test_split_water_hammer_keeps_the_explicit_plateau(substeps):
     explicit step's acoustics, and the mass fluxes of a full donor are the geometric ones), in
     about 1/substeps of the explicit step count (32 is held back by the flow Courant limit of
     0.05: 0.05 dx / (0.2 m/s) is 10 explicit steps of 0.5 dx / (20.2 m/s)), and the mass is
-    conserved to round-off."""
-    explicit, ref = _hammer({})
-    solver, plateau = _hammer({**SPLIT, "vof.substeps": substeps})
+    conserved to round-off; the wall is recorded at every substep (the state at the start, then
+    one sample per substep)."""
+    explicit, ref, _ = _hammer({})
+    solver, plateau, rec = _hammer({**SPLIT, "vof.substeps": substeps})
     assert abs(plateau / ref - 1) < 1e-4
     assert solver.n_steps <= explicit.n_steps / min(substeps, 10) * 1.1
     assert solver.n_substeps >= explicit.n_steps  # never above the explicit step's acoustic limit
     assert solver.diagnostics()["mass"] == pytest.approx(100.0, rel=1e-12)
+    # the wall is sampled at every acoustic substep, as the explicit step's at every step
+    assert rec.n_records == solver.n_substeps + 1
 
 
 @pytest.mark.parametrize("depth", [0.5, 0.515])

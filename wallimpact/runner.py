@@ -154,6 +154,20 @@ def air_summary(tracker) -> dict:
             "air_volume_sealed_m2": float(max((p.v_sealed for p in pockets), default=0.0))}
 
 
+def record_wall(recorder: WallRecorder, solver, t: float, dt: float) -> None:
+    """The wall pressure of the state at t, which holds until the next sample, into the recorder;
+    with a solver that samples the wall inside its step (the VOF split step's substeps), first
+    those samples of the step that ended at t, and the state at t then holds for the first
+    substep of the next step."""
+    inner = getattr(solver, "substep_wall_pressures", None)
+    if inner is not None:
+        times, pressures, dtau = inner()
+        for tk, pk in zip(times, pressures):
+            recorder.record(float(tk), pk, dtau)
+        dt = dt / solver.substeps_of(dt) if dt > 0 else dt
+    recorder.record(t, solver.wall_pressure(), dt)
+
+
 def make_simulation(config: Config, solver, recorder: WallRecorder | None = None, progress=None) -> Simulation:
     """The Simulation of a case: its t_end, guards and, with a recorder, the wall recording at
     every step and the end-time rule when run.stop_fraction > 0."""
@@ -168,7 +182,7 @@ def make_simulation(config: Config, solver, recorder: WallRecorder | None = None
             sc = config.scene
             threshold = CONTACT_FORCE * config.fluid.rho0 * sc.v0 * sc.v0 * sc.h0
             sim.add_stop(ImpactStageEnd(recorder, run.sample_dt, threshold, run.stop_after_contact * sc.h0 / sc.v0))
-        sim.add_callback(lambda s, t, dt: recorder.record(t, s.solver.wall_pressure(), dt), name="wall")
+        sim.add_callback(lambda s, t, dt: record_wall(recorder, s.solver, t, dt), name="wall")
     return sim
 
 

@@ -45,6 +45,10 @@ Model
   pressure of the momentum update by a theta-weighted one from a Helmholtz solve, see
   :mod:`wallimpact.vof.pressure`; everything else is the same.)  dt = cfl dx / (c0 + max|u|) (and the
   viscous limit dx^2/(4 nu)); the explicit acoustic update is stable for cfl <= 1/sqrt(2).
+* ``vof.pressure: split`` (:meth:`VOFSolver._split_step`, :mod:`wallimpact.vof.kernels.acoustic`):
+  split-explicit, the slow momentum terms and the donors' PLIC weights once per advective step of
+  up to ``vof.substeps`` explicit steps (and a flow Courant number of at most ``vof.flow_cfl``), the
+  pressure gradient, every face's mass flux and the equation of state on each acoustic substep.
 
 Wall pressure: at each probe point, the cells around the point 0.5 dx along the normal
 (bilinear weights; only open cells not behind the wall line), each liquid cell's pressure
@@ -216,6 +220,13 @@ class VOFSolver:
             self._Fs_new = np.zeros(g.shape)
             self._fu = np.zeros_like(self.u)
             self._fv = np.zeros_like(self.v)
+            # the wall pressure at the substeps inside the last step (substep_wall_pressures)
+            self._sub_wall = np.zeros((self.substeps - 1, len(probes)))
+            self._sub_t = np.zeros(self.substeps - 1)
+            self._n_sub_wall = 0
+            self._sub_dt = 0.0
+            self._probe_args = (probes.xy[:, 0].copy(), probes.xy[:, 1].copy(), probes.normal[:, 0].copy(),
+                                probes.normal[:, 1].copy())
         self.n_substeps = 0
         # Trapped air (wallimpact.air): the void's pressure per cell, 0 in the open air.
         self._pv = np.zeros(g.shape)
@@ -249,6 +260,24 @@ class VOFSolver:
     def _acoustic_dt(self) -> float:
         """The explicit (and the split step's substep) limit cfl dx / (c0 + max|u|)."""
         return self.cfl * self.dx / (self.c0 + self._vmax)
+
+    def substeps_of(self, dt: float) -> int:
+        """The number of acoustic substeps a split step of dt takes now (1 for the other steps)."""
+        if not self.split:
+            return 1
+        return max(1, math.ceil(dt / self._acoustic_dt() * (1.0 - 1e-12)))
+
+    def substep_wall_pressures(self):
+        """The split step's wall record inside the last step: (times, pressures [k, point], the
+        substep's length) of its substeps but the last (whose state is the step's end, read by
+        :meth:`wall_pressure`), so that the wall is sampled at the acoustic step, as the explicit
+        step's is: a short impact spike falls between two advective steps (the peak force of the
+        corner contacts at alpha < 0 read 0.45-0.8 of the explicit step's with 8 substeps when
+        only the steps' ends were sampled).  Empty for the other steps."""
+        if not self.split or self._n_sub_wall == 0:
+            return np.zeros(0), np.zeros((0, len(self.probes))), 0.0
+        k = self._n_sub_wall
+        return self._sub_t[:k], self._sub_wall[:k], self._sub_dt
 
     def stable_dt(self) -> float:
         """Explicit: dt = cfl dx / (c0 + max|u|); split: min(substeps cfl dx / (c0 + max|u|),
@@ -408,8 +437,9 @@ class VOFSolver:
         updated after every step."""
         g = self.grid
         t0 = time.perf_counter()
-        n = max(1, math.ceil(dt / self._acoustic_dt() * (1.0 - 1e-12)))
+        n = self.substeps_of(dt)
         dtau = dt / n
+        n_sub = 0
         K.momentum(self.u, self.v, self._zero_p, self.F, g.au, g.av, dt, self.dx, self.rho0, self.g, self.nu,
                    FULL, THETA_MIN, FEPS, self._un, self._vn, self._code_u, self._code_v, vrows, self._vsplit)
         K.slow_tendency(self.u, self._un, self._code_u, dt, vrows, 0, self._vsplit)
@@ -420,7 +450,7 @@ class VOFSolver:
         K.donor_densities(self.F, g.vol, g.nbr, self.held, self.rho, self.rho0, self.u, self.v, dt, self.dx,
                           self._wu, self._wv, self._rows, self._split)
         t1 = time.perf_counter()
-        for _ in range(n):
+        for k in range(n):
             K.acoustic_faces(self.u, self.v, self._un, self._vn, self._pd, self._Fs, self._code_u, self._code_v, dtau,
                              self.dx, self.rho0, FULL, THETA_MIN, vrows, self._vsplit)
             self.escaped_mass += K.acoustic_fluxes(
@@ -430,6 +460,17 @@ class VOFSolver:
                              self._fu, self._fv, self.dx, dtau, self.rho0, self.c0, self.rho_min, self.damping, self.p,
                              self._pd, self._pv, self._air_band, self._Fs, self._Fs_new, self._rows, self._split)
             self._Fs, self._Fs_new = self._Fs_new, self._Fs
+            if k < n - 1 and k < self._sub_wall.shape[0]:  # the wall at this substep (its fractions, Fs)
+                t5 = time.perf_counter()
+                px, py, nxs, nys = self._probe_args
+                K.probe_pressure(px, py, nxs, nys, self.p, self._Fs, g.vol, g.x0, g.y0, self.dx,
+                                 PROBE_DIST * self.dx, self.rho0, self.g, self.dry_fraction, self._pv,
+                                 self._sub_wall[k])
+                self._sub_t[k] = self.time + (k + 1) * dtau
+                n_sub = k + 1
+                self.timers["probes"] += time.perf_counter() - t5
+        self._n_sub_wall = n_sub
+        self._sub_dt = dtau
         t2 = time.perf_counter()
         vu = K.extrapolate(self.u, self.u, g.au, self._code_u, N_PASS, self._gen_u, self._v_extra, vrows, 0,
                            self._colmax, self._vsplit)
