@@ -232,6 +232,8 @@ class VOFSolver:
         self._pv = np.zeros(g.shape)
         self._air_band = np.zeros(g.shape, dtype=np.int8)
         self.air = None
+        if air is not None and self.split:
+            raise ValueError("vof.pressure = split has no air pockets (config refuses air.model = adiabatic with it)")
         if air is not None:
             from ..air import PocketTracker
             # a pocket smaller than AIR_MIN_CELLS cells is too small for the grid to hold: it is gone
@@ -433,8 +435,8 @@ class VOFSolver:
         fractions of the start of the step; then n acoustic substeps of dt / n (n the fewest that
         keep each within the explicit step's limit), each the face velocities from the pressure,
         the mass fluxes of all faces and the equation of state; then the velocity extension, the
-        volume fractions and the equation of state with its held flags.  The air pockets are
-        updated after every step."""
+        volume fractions and the equation of state with its held flags.  (No air pockets: a
+        pocket's pressure held over the substeps lags its surface.)"""
         g = self.grid
         t0 = time.perf_counter()
         n = self.substeps_of(dt)
@@ -490,10 +492,6 @@ class VOFSolver:
         self.n_steps += 1
         self.n_substeps += n
         self._bad = int(bad) + (0 if math.isfinite(self._vmax) else 1)
-        if self.air is not None and not self._bad:
-            t5 = time.perf_counter()
-            self._update_air()
-            self.timers["air"] = self.timers.get("air", 0.0) + time.perf_counter() - t5
 
     def health(self) -> dict:
         """The liquid's max |rho/rho0 - 1| and the cells (or faces) whose state is not finite."""
