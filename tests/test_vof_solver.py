@@ -394,15 +394,18 @@ def test_balanced_split_covers_the_rows_with_equal_work(k):
     assert np.all(np.abs(shares - work.sum() / k) <= work.max())
 
 
-def test_results_do_not_depend_on_threads_or_row_blocks(monkeypatch):
-    """alpha = +45 deg, v0 = 6 m/s, dx = 0.04 m, 400 steps (through the impact): one thread and
-    one block of rows, two threads with two blocks, and two threads with five blocks give the
-    same mass, velocities and pressure to the bit (each row is computed on its own; reductions
-    go through per-row arrays)."""
+@pytest.mark.parametrize("pressure,n_steps", [("explicit", 400), ("split", 150)])
+def test_results_do_not_depend_on_threads_or_row_blocks(monkeypatch, pressure, n_steps):
+    """alpha = +45 deg, v0 = 6 m/s, dx = 0.04 m, through the impact (400 explicit steps, or 150
+    split-explicit ones): one thread and one block of rows, two threads with two blocks, and two
+    threads with five blocks give the same mass, velocities, pressure and escaped mass to the bit
+    (each row is computed on its own; reductions go through per-row arrays; in the split step
+    each face's flux is written by one cell)."""
     import wallimpact.vof.solver as S
 
     cfg = C.resolve({"solver": "vof", "scene": {"angle_deg": 45.0, "v0": 6.0, "length": 1.0},
-                     "fluid": {"c0": 120.0}, "vof": {"dx": 0.04}, "run": {"max_density_error": 0.5}})
+                     "fluid": {"c0": 120.0}, "vof": {"dx": 0.04, "pressure": pressure},
+                     "run": {"max_density_error": 0.5}})
     monkeypatch.setattr(S, "MIN_PARALLEL_CELLS", 0)  # every step parallel, small as the grid is
     scene = build(cfg)
     probes = build_probes(scene, 0.04)
@@ -416,10 +419,11 @@ def test_results_do_not_depend_on_threads_or_row_blocks(monkeypatch):
             # more blocks than threads: the solver makes one block per thread it is told of
             monkeypatch.setattr(S.numba, "get_num_threads", ask if blocks == n_threads else (lambda b=blocks: b))
             solver = VOFSolver(scene, cfg.fluid, cfg.vof, probes)
-            for _ in range(400):
+            for _ in range(n_steps):
                 solver.advance(solver.stable_dt())
             assert solver._split.shape[0] == blocks + 1
-            results.append((solver.M.copy(), solver.u.copy(), solver.v.copy(), solver.p.copy()))
+            results.append((solver.M.copy(), solver.u.copy(), solver.v.copy(), solver.p.copy(),
+                            np.array(solver.escaped_mass)))
         monkeypatch.setattr(S.numba, "get_num_threads", ask)
     finally:
         numba.set_num_threads(threads)

@@ -1,16 +1,12 @@
 """The split-explicit step of the VOF solver (vof.pressure = split, wallimpact/vof/kernels/acoustic.py):
 the acoustic substeps keep the water hammer, the tank at rest, the mass, the interface's shape and
-the paper scene's extremes of the explicit step, in fewer advective steps, and the results do not
-depend on the threads."""
+the paper scene's extremes of the explicit step, in fewer advective steps.  (That the results do
+not depend on the threads: test_vof_solver.test_results_do_not_depend_on_threads_or_row_blocks.)"""
 
-import numba
 import numpy as np
 import pytest
 
 from wallimpact import config as C
-from wallimpact.probes import build_probes
-from wallimpact.scene import build
-from wallimpact.vof.solver import VOFSolver
 
 from .scenes import hammer, tank
 from .test_vof_solver import _liquid_speed, _run
@@ -109,39 +105,6 @@ def test_split_paper_scene_extremes_are_stable_and_conserve_mass(angle):
     assert abs(solver.diagnostics()["mass"] / solver.mass0 - 1) < 1e-12
     peak = rec.result(0.005)["summary"]["peak_pressure_pa"]
     assert np.isfinite(peak) and peak > 0
-
-
-def test_split_results_do_not_depend_on_threads_or_row_blocks(monkeypatch):
-    """alpha = +45 deg, v0 = 6 m/s, dx = 0.04 m, 150 split steps (through the impact): one thread
-    and one block of rows, two threads with two blocks, and two threads with five give the same
-    mass, velocities and pressure to the bit (each face's flux is written by one cell, each cell
-    by itself, the escaped mass summed row by row in order)."""
-    import wallimpact.vof.solver as S
-
-    cfg = C.resolve({"solver": "vof", "scene": {"angle_deg": 45.0, "v0": 6.0, "length": 1.0},
-                     "fluid": {"c0": 120.0}, "vof": {"dx": 0.04, "pressure": "split"},
-                     "run": {"max_density_error": 0.5}})
-    monkeypatch.setattr(S, "MIN_PARALLEL_CELLS", 0)
-    scene = build(cfg)
-    probes = build_probes(scene, 0.04)
-    threads = numba.get_num_threads()
-    results = []
-    try:
-        two = min(2, numba.config.NUMBA_NUM_THREADS)
-        ask = numba.get_num_threads
-        for n_threads, blocks in ((1, 1), (two, two), (two, 5)):
-            numba.set_num_threads(n_threads)
-            monkeypatch.setattr(S.numba, "get_num_threads", ask if blocks == n_threads else (lambda b=blocks: b))
-            solver = VOFSolver(scene, cfg.fluid, cfg.vof, probes)
-            for _ in range(150):
-                solver.advance(solver.stable_dt())
-            results.append((solver.M.copy(), solver.u.copy(), solver.v.copy(), solver.p.copy(), solver.escaped_mass))
-        monkeypatch.setattr(S.numba, "get_num_threads", ask)
-    finally:
-        numba.set_num_threads(threads)
-    for other in results[1:]:
-        assert all(np.array_equal(a, b) for a, b in zip(results[0][:4], other[:4]))
-        assert results[0][4] == other[4]
 
 
 def test_split_keys_stay_out_of_other_cases_hashes():

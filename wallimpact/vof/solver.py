@@ -419,10 +419,7 @@ class VOFSolver:
         self.timers["extrapolation"] += t2 - t1s
         self.timers["advection"] += t3 - t2
         self.timers["state"] += t4 - t3
-        self.time += dt
-        self.n_steps += 1
-        self.n_substeps += 1
-        self._bad = int(bad) + (0 if math.isfinite(self._vmax) else 1)
+        self._end_step(dt, 1, bad)
         if self.air is not None and not self._bad and self.n_steps % AIR_EVERY == 0:
             t5 = time.perf_counter()
             self._update_air()
@@ -488,9 +485,13 @@ class VOFSolver:
         self.timers["acoustic"] += t2 - t1
         self.timers["extrapolation"] += t3 - t2
         self.timers["state"] += t4 - t3
+        self._end_step(dt, n, bad)
+
+    def _end_step(self, dt: float, n_acoustic: int, bad: int) -> None:
+        """The clock, the step counts and the blow-up flag after a step of n_acoustic substeps."""
         self.time += dt
         self.n_steps += 1
-        self.n_substeps += n
+        self.n_substeps += n_acoustic
         self._bad = int(bad) + (0 if math.isfinite(self._vmax) else 1)
 
     def health(self) -> dict:
