@@ -201,11 +201,14 @@ def test_water_hammer_gives_rho0_c0_v():
     assert solver.diagnostics()["mass"] == pytest.approx(100.0, rel=1e-12)
 
 
+@pytest.mark.parametrize("pressure,mass_tol", [("explicit", 1e-6), ("split", 1e-12)])
 @pytest.mark.parametrize("angle", [45.0, -45.0])
-def test_paper_scene_extremes_conserve_mass(angle):
+def test_paper_scene_extremes_conserve_mass(angle, pressure, mass_tol):
     """alpha = +-45 deg, v0 = 6 m/s, coarse (dx = 0.04 m, a 1 m block, c0 = 20 v0 = 120 m/s,
-    0.1 s): liquid mass conserved to 1e-6 relative (it is the sum of one flux array's
-    differences: round-off), F in [0, 1], nothing non-finite, positive finite wall peak.
+    0.1 s), the explicit and the split-explicit step: liquid mass conserved to 1e-6 relative (it
+    is the sum of one flux array's differences: round-off; the split step's fluxes are one value
+    per face for both its cells: 1e-12), F in [0, 1], nothing non-finite, positive finite wall
+    peak: both steps are stable at the extremes.
 
     At +45 deg the wall leans over the block and traps a void between the block, the floor and
     the wall; with no air modelled it implodes at p = 0 at about 0.054 s, and the closing jets
@@ -213,7 +216,7 @@ def test_paper_scene_extremes_conserve_mass(angle):
     guard is raised to 0.5 for that case only (-45 deg stays below 0.01)."""
     guard = 0.5 if angle > 0 else 0.2
     cfg = C.resolve({"solver": "vof", "scene": {"angle_deg": angle, "v0": 6.0, "length": 1.0},
-                     "fluid": {"c0": 120.0}, "vof": {"dx": 0.04},
+                     "fluid": {"c0": 120.0}, "vof": {"dx": 0.04, "pressure": pressure},
                      "run": {"t_end": 0.1, "sample_dt": 0.001, "max_density_error": guard}})
     ranges = []
 
@@ -227,7 +230,7 @@ def test_paper_scene_extremes_conserve_mass(angle):
     assert fmin >= 0.0 and fmax <= 1.0
     assert all(r[2] and r[3] for r in ranges)
     d = solver.diagnostics()
-    assert abs(d["mass"] - solver.mass0) / solver.mass0 < 1e-6
+    assert abs(d["mass"] - solver.mass0) / solver.mass0 < mass_tol
     peak = rec.result(0.005)["summary"]["peak_pressure_pa"]
     assert np.isfinite(peak) and peak > 0
 

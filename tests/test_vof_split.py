@@ -1,7 +1,8 @@
 """The split-explicit step of the VOF solver (vof.pressure = split, wallimpact/vof/kernels/acoustic.py):
 the acoustic substeps keep the water hammer, the tank at rest, the mass, the interface's shape and
 the paper scene's extremes of the explicit step, in fewer advective steps.  (That the results do
-not depend on the threads: test_vof_solver.test_results_do_not_depend_on_threads_or_row_blocks.)"""
+not depend on the threads, and its stability at +-45 deg and 6 m/s: the parametrized tests of
+test_vof_solver.)"""
 
 import numpy as np
 import pytest
@@ -81,30 +82,6 @@ def test_split_translation_of_a_square_keeps_its_shape():
     assert err < 0.03
     assert solver.F.min() >= 0.0 and solver.F.max() <= 1.0
     assert abs(solver.diagnostics()["mass"] / solver.mass0 - 1) < 1e-12
-
-
-@pytest.mark.parametrize("angle", [45.0, -45.0])
-def test_split_paper_scene_extremes_are_stable_and_conserve_mass(angle):
-    """alpha = +-45 deg, v0 = 6 m/s, dx = 0.04 m, c0 = 120 m/s, 0.1 s, the default substeps (as
-    test_vof_solver's explicit case, the same density guards): the run completes, the mass is
-    conserved to 1e-12 (the fluxes of a face are one value for both its cells), F stays in
-    [0, 1], nothing is non-finite, and the wall peak is positive and finite."""
-    guard = 0.5 if angle > 0 else 0.2
-    cfg = C.resolve({"solver": "vof", "scene": {"angle_deg": angle, "v0": 6.0, "length": 1.0},
-                     "fluid": {"c0": 120.0}, "vof": {"dx": 0.04, "pressure": "split"},
-                     "run": {"t_end": 0.1, "sample_dt": 0.001, "max_density_error": guard}})
-    ranges = []
-
-    def check(s):
-        ranges.append((float(s.F.min()), float(s.F.max()), bool(np.isfinite(s.M).all()),
-                       bool(np.isfinite(s.u).all() and np.isfinite(s.v).all())))
-
-    solver, rec, _ = _run(cfg, spacing=0.005, every=check)
-    assert min(r[0] for r in ranges) >= 0.0 and max(r[1] for r in ranges) <= 1.0
-    assert all(r[2] and r[3] for r in ranges)
-    assert abs(solver.diagnostics()["mass"] / solver.mass0 - 1) < 1e-12
-    peak = rec.result(0.005)["summary"]["peak_pressure_pa"]
-    assert np.isfinite(peak) and peak > 0
 
 
 def test_split_keys_stay_out_of_other_cases_hashes():
