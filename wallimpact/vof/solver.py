@@ -477,6 +477,7 @@ class VOFSolver:
                            self._colmax, self._vsplit)
         self._vmax = max(vu, vv)
         t3 = time.perf_counter()
+        K.held_from_substeps(self.held, self._Fs, self._rows, self._split)
         K.volume_fraction(self.M, g.vol_c, self.dx, self.rho0, self.rho_min, self.held, self.F, self._rows,
                           self._ext, self._split)
         self._err, bad = self._state()

@@ -38,6 +38,7 @@ from .acoustic import (  # noqa: F401
     acoustic_fluxes,
     copy_region,
     donor_densities,
+    held_from_substeps,
     slow_tendency,
 )
 from .air import (  # noqa: F401

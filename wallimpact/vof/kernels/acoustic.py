@@ -8,12 +8,13 @@ equation of state) are stepped forward-backward on small substeps, the velocity 
 pressure, then the density from the new velocity.  The divergence damping of the substeps is
 the explicit step's bulk viscosity (:func:`wallimpact.vof.kernels.state.damped_pressure`).
 
-Here the substeps touch only the faces that carry a pressure gradient (code 2) and the full
-(held) cells; the PLIC geometry, the volume fractions and the void boundary stay as they were
-at the start of the advective step, and the liquid mass itself is moved once per advective step
-by the geometric transport, with the velocity averaged over the substeps (mass-consistent:
-in the interior of the liquid the transported mass changes by what the substeps' density did,
-up to the density variation of the donors within the step).
+Here the momentum update without the pressure gradient (the slow tendency) and each donor's
+weight (its density, or rho0 times the liquid fraction of its PLIC strip) are computed once per
+advective step; every substep updates the face velocities from the pressure, moves the mass of
+every wet face with those weights (this is the whole mass transport of the split step: no
+geometric sweep follows) and applies the equation of state, so that every cell's pressure is that
+of the mass it holds.  The velocity extension, the volume fractions and the held flags are
+updated at the end of the advective step (VOFSolver._split_step).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from ...jit import PARALLEL, SERIAL
 from .momentum import _grad_p
 from .plic import _normal_mirrored, _normal_open, strip_area
 from .region import _u_range, _v_range
-from .state import SURFACE_MARGIN, _interior
+from .state import SURFACE_MARGIN
 
 
 @njit(**PARALLEL)
@@ -294,7 +295,7 @@ def acoustic_cells(M, u, v, au, av, vol_c, held, code_u, code_v, fu, fv, dx, dt,
                 else:
                     full = r >= rho0
                 if (not full and Fs[i, j] >= 1.0 and held[i, j] == 1 and r >= rho_min and rho_min < rho0
-                        and _interior(held, au, av, i, j)):
+                        and _interior_fs(Fs, au, av, i, j)):
                     full = True  # full inside the liquid, in tension: only while it has not cavitated
                 if full:
                     pc = c2 * (r - rho0)
@@ -305,6 +306,38 @@ def acoustic_cells(M, u, v, au, av, vol_c, held, code_u, code_v, fu, fv, dx, dt,
                     p[i, j] = q
                     pd[i, j] = q
                     Fs_new[i, j] = min(max(r / rho0, 0.0), 1.0 - 1e-8)
+
+
+@njit(**SERIAL)
+def _interior_fs(Fs, au, av, i, j):
+    """True when every open face of cell (i, j) leads to a cell full at the last substep (Fs = 1):
+    kernels.state._interior with the substeps' fullness, so that cavitation spreads from cell to
+    cell on the substeps, as across explicit steps."""
+    nx, ny = Fs.shape
+    if au[i, j] > 0.0 and (i == 0 or Fs[i - 1, j] < 1.0):
+        return False
+    if au[i + 1, j] > 0.0 and (i == nx - 1 or Fs[i + 1, j] < 1.0):
+        return False
+    if av[i, j] > 0.0 and (j == 0 or Fs[i, j - 1] < 1.0):
+        return False
+    if av[i, j + 1] > 0.0 and (j == ny - 1 or Fs[i, j + 1] < 1.0):
+        return False
+    return True
+
+
+@njit(**PARALLEL)
+def held_from_substeps(held, Fs, rows, split):
+    """The held flags at the end of the step: the cells full at its last substep (Fs = 1).  The
+    equation of state at the end of the step then gives every cell the pressure of its last
+    substep: a cell that cavitated and recovered above the tension within the step stays at the
+    void's pressure until it refills to rho0, as across explicit steps (with the flags of the
+    step's start it was full again at the end, in tension: a jump)."""
+    nx = held.shape[0]
+    for ck in prange(split.shape[0] - 1):
+        i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
+        for i in range(split[ck], i_hi):
+            for j in range(rows[i, 0], rows[i, 1]):
+                held[i, j] = 1 if Fs[i, j] >= 1.0 else 0
 
 
 @njit(**PARALLEL)
