@@ -165,10 +165,10 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
               "velocity divergence of full cells (0: none; above 0.25 the explicit step is unstable "
               "at cfl = 0.5).", "", 0.0, 0.25),
         Field("pressure", "str", "explicit", "Time integration of the acoustic pressure: explicit (symplectic "
-              "Euler, dt = cfl * dx / (c0 + max|u|)), split (split-explicit: the mass transport, advection and "
+              "Euler, dt = cfl * dx / (c0 + max|u|)), split (split-explicit: the PLIC donor weights, advection and "
               "velocity extension once per advective step dt = min(substeps * cfl * dx / (c0 + max|u|), "
-              "flow_cfl * dx / max|u|), the pressure gradient, divergence and equation of state on the acoustic "
-              "substeps of the explicit step) or implicit (a theta-scheme, the new pressure from a Helmholtz solve, "
+              "flow_cfl * dx / max|u|), the pressure gradient, mass fluxes and equation of state on the acoustic "
+              "substeps of the explicit step; no air pockets) or implicit (a theta-scheme, the new pressure from a Helmholtz solve, "
               "dt = min(acoustic_cfl * dx / (c0 + max|u|), cfl * dx / max|u|); vof.damping unused). "
               "docs/solvers/vof.md compares them.", choices=("explicit", "split", "implicit")),
         Field("substeps", "int", 8, "vof.pressure = split: the most acoustic substeps per advective step (1: "
