@@ -168,8 +168,8 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
               "Euler, dt = cfl * dx / (c0 + max|u|)), split (split-explicit: the PLIC donor weights, advection and "
               "velocity extension once per advective step dt = min(substeps * cfl * dx / (c0 + max|u|), "
               "flow_cfl * dx / max|u|), the pressure gradient, mass fluxes and equation of state on the acoustic "
-              "substeps of the explicit step; no air pockets) or implicit (a theta-scheme, the new pressure from a Helmholtz solve, "
-              "dt = min(acoustic_cfl * dx / (c0 + max|u|), cfl * dx / max|u|); vof.damping unused). "
+              "substeps of the explicit step; no air pockets) or implicit (a theta-scheme, the new pressure from "
+              "a Helmholtz solve, dt = min(acoustic_cfl * dx / (c0 + max|u|), cfl * dx / max|u|); vof.damping unused). "
               "docs/solvers/vof.md compares them.", choices=("explicit", "split", "implicit")),
         Field("substeps", "int", 8, "vof.pressure = split: the most acoustic substeps per advective step (1: "
               "the explicit step's cost and nearly its results).", "", 1, 256),
