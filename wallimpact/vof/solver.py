@@ -218,8 +218,7 @@ class VOFSolver:
             self._wv = np.zeros(self.v.shape + (2,))
             self._Fs = np.zeros(g.shape)
             self._Fs_new = np.zeros(g.shape)
-            self._fu = np.zeros_like(self.u)
-            self._fv = np.zeros_like(self.v)
+            self._out = np.zeros(g.shape + (4,))  # each cell's outflow through its 4 faces (kernels.acoustic)
             # the wall pressure at the substeps inside the last step (substep_wall_pressures)
             self._sub_wall = np.zeros((self.substeps - 1, len(probes)))
             self._sub_t = np.zeros(self.substeps - 1)
@@ -438,7 +437,6 @@ class VOFSolver:
         t0 = time.perf_counter()
         n = self.substeps_of(dt)
         dtau = dt / n
-        n_sub = 0
         K.momentum(self.u, self.v, self._zero_p, self.F, g.au, g.av, dt, self.dx, self.rho0, self.g, self.nu,
                    FULL, THETA_MIN, FEPS, self._un, self._vn, self._code_u, self._code_v, vrows, self._vsplit)
         K.slow_tendency(self.u, self._un, self._code_u, dt, vrows, 0, self._vsplit)
@@ -449,26 +447,16 @@ class VOFSolver:
         K.donor_densities(self.F, g.vol, g.nbr, self.held, self.rho, self.rho0, self.u, self.v, dt, self.dx,
                           self._wu, self._wv, self._rows, self._split)
         t1 = time.perf_counter()
-        for k in range(n):
-            K.acoustic_faces(self.u, self.v, self._un, self._vn, self._pd, self._Fs, self._code_u, self._code_v, dtau,
-                             self.dx, self.rho0, FULL, THETA_MIN, vrows, self._vsplit)
-            self.escaped_mass += K.acoustic_fluxes(
-                self.M, self.u, self.v, g.au, g.av, self.F, self.held, self._Fs, self.rho0, self._code_u, self._code_v,
-                self._wu, self._wv, self.dx, dtau, self._fu, self._fv, self._colerr, self._rows, self._split)
-            K.acoustic_cells(self.M, self.u, self.v, g.au, g.av, g.vol_c, self.held, self._code_u, self._code_v,
-                             self._fu, self._fv, self.dx, dtau, self.rho0, self.c0, self.rho_min, self.damping, self.p,
-                             self._pd, self._pv, self._air_band, self._Fs, self._Fs_new, self._rows, self._split)
+        px, py, nxs, nys = self._probe_args
+        lost, self._n_sub_wall, swapped = K.acoustic_substeps(
+            n, dtau, self.u, self.v, self._un, self._vn, self._pd, self.p, self._pv, self.M, self.F, self.held,
+            self._Fs, self._Fs_new, g.au, g.av, g.vol, g.vol_c, self._code_u, self._code_v, self._wu, self._wv,
+            self._out, self._colerr, self._air_band, self.dx, self.rho0, self.c0, self.rho_min,
+            self.damping, FULL, THETA_MIN, self._rows, self._split, vrows, self._vsplit, px, py, nxs, nys, g.x0, g.y0,
+            PROBE_DIST * self.dx, self.g, self.dry_fraction, self._sub_wall, self.time, self._sub_t)
+        self.escaped_mass += lost
+        if swapped:
             self._Fs, self._Fs_new = self._Fs_new, self._Fs
-            if k < n - 1 and k < self._sub_wall.shape[0]:  # the wall at this substep (its fractions, Fs)
-                t5 = time.perf_counter()
-                px, py, nxs, nys = self._probe_args
-                K.probe_pressure(px, py, nxs, nys, self.p, self._Fs, g.vol, g.x0, g.y0, self.dx,
-                                 PROBE_DIST * self.dx, self.rho0, self.g, self.dry_fraction, self._pv,
-                                 self._sub_wall[k])
-                self._sub_t[k] = self.time + (k + 1) * dtau
-                n_sub = k + 1
-                self.timers["probes"] += time.perf_counter() - t5
-        self._n_sub_wall = n_sub
         self._sub_dt = dtau
         t2 = time.perf_counter()
         vu = K.extrapolate(self.u, self.u, g.au, self._code_u, N_PASS, self._gen_u, self._v_extra, vrows, 0,

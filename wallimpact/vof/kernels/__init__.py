@@ -36,6 +36,7 @@ from .acoustic import (  # noqa: F401
     acoustic_cells,
     acoustic_faces,
     acoustic_fluxes,
+    acoustic_substeps,
     copy_region,
     donor_densities,
     held_from_substeps,
@@ -72,6 +73,7 @@ from .plic import (  # noqa: F401
     plic_alpha,
     rect_area_below,
     strip_area,
+    strip_area_alpha,
 )
 from .region import (  # noqa: F401
     _grown,

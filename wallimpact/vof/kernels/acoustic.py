@@ -19,13 +19,14 @@ updated at the end of the advective step (VOFSolver._split_step).
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit, prange
 
 from ...jit import PARALLEL, SERIAL
-from .momentum import _grad_p
-from .plic import _normal_mirrored, _normal_open, strip_area
+from .plic import _normal_mirrored, _normal_open, plic_alpha, strip_area_alpha
 from .region import _u_range, _v_range
 from .state import SURFACE_MARGIN
+from .wall import probe_pressure
 
 
 @njit(**PARALLEL)
@@ -48,6 +49,21 @@ def slow_tendency(w, wn, code, dt, rows, axis, split):
                     wn[i, j] = (wn[i, j] - w[i, j]) * inv
 
 
+@njit(**SERIAL)
+def _grad_p_select(pa, pb, fa, fb, dx, full, theta_min):
+    """:func:`wallimpact.vof.kernels.momentum._grad_p` (the same values, bit for bit) written as
+    selects: which of two neighbours in a cavitated bulk is full is unpredictable, and the
+    branches cost the face update a third of its time.  0 where neither cell is full (between two
+    at least half full cells the ghost-fluid gradient is 0, as there)."""
+    la = fa >= full
+    lb = fb >= full
+    t1 = max(fa - 0.5 + fb, theta_min)
+    t2 = max(fb - 0.5 + fa, theta_min)
+    th = 1.0 if (la and lb) else (t1 if la else t2)
+    gp = (pb - pa) / (th * dx)
+    return gp if (la or lb) else 0.0
+
+
 @njit(**PARALLEL)
 def acoustic_faces(u, v, ru, rv, pd, F, code_u, code_v, dt, dx, rho0, full, theta_min, rows, split):
     """One acoustic substep of the face velocities, in place: w += dt (R - grad(pd) / rho0) on
@@ -61,21 +77,21 @@ def acoustic_faces(u, v, ru, rv, pd, F, code_u, code_v, dt, dx, rho0, full, thet
     Parallel over i: each face writes only itself and reads only pd and F."""
     nx, ny = F.shape
     inv_rho = 1.0 / rho0
+    one = np.uint64(1)
     for ck in prange(split.shape[0] - 1):
         i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx + 1
         for i in range(split[ck], i_hi):
             if i == 0 or i == nx:
                 continue  # edge faces below, from the inner ones
             j0, j1 = _u_range(rows, i)
+            iu = np.uint64(i)
             for j in range(j0, j1):
-                if code_u[i, j] == 0:
+                ju = np.uint64(j)
+                if code_u[iu, ju] == 0:
                     continue
-                x = u[i, j] + dt * ru[i, j]
-                fa = F[i - 1, j]
-                fb = F[i, j]
-                if (fa >= 0.5 and fb >= 0.5) or fa >= full or fb >= full:
-                    x -= dt * inv_rho * _grad_p(pd[i - 1, j], pd[i, j], fa, fb, dx, full, theta_min)
-                u[i, j] = x
+                x = u[iu, ju] + dt * ru[iu, ju]
+                u[iu, ju] = x - dt * inv_rho * _grad_p_select(pd[iu - one, ju], pd[iu, ju], F[iu - one, ju], F[iu, ju],
+                                                              dx, full, theta_min)
     for ie in (0, nx):
         inner = 1 if ie == 0 else nx - 1
         j0, j1 = _u_range(rows, ie)
@@ -89,15 +105,14 @@ def acoustic_faces(u, v, ru, rv, pd, F, code_u, code_v, dt, dx, rho0, full, thet
         i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
         for i in range(split[ck], i_hi):
             j0, j1 = _v_range(rows, i)
+            iu = np.uint64(i)
             for j in range(max(j0, 1), min(j1, ny)):
-                if code_v[i, j] == 0:
+                ju = np.uint64(j)
+                if code_v[iu, ju] == 0:
                     continue
-                x = v[i, j] + dt * rv[i, j]
-                fa = F[i, j - 1]
-                fb = F[i, j]
-                if (fa >= 0.5 and fb >= 0.5) or fa >= full or fb >= full:
-                    x -= dt * inv_rho * _grad_p(pd[i, j - 1], pd[i, j], fa, fb, dx, full, theta_min)
-                v[i, j] = x
+                x = v[iu, ju] + dt * rv[iu, ju]
+                v[iu, ju] = x - dt * inv_rho * _grad_p_select(pd[iu, ju - one], pd[iu, ju], F[iu, ju - one], F[iu, ju],
+                                                              dx, full, theta_min)
             if j1 > j0 and j0 == 0 and code_v[i, 0] > 0:
                 x = min(v[i, 1], 0.0) if ny > 1 else 0.0
                 v[i, 0] = x
@@ -107,13 +122,16 @@ def acoustic_faces(u, v, ru, rv, pd, F, code_u, code_v, dt, dx, rho0, full, thet
 
 
 @njit(**SERIAL)
-def _strip_fraction(mx, my, f, w, dt, dx, axis, high):
-    """The liquid fraction of the strip of a cell of volume fraction f (0 < f < 1) and PLIC normal
-    (mx, my) along its face on the ``high`` or low side of ``axis``, of the width the face velocity
-    w sweeps in dt (at least 1% of a cell): what the geometric transport takes from the cell
-    through that face, per unit of swept volume.  Scalars only (see strip_area)."""
+def _strip_fraction(mx, my, alpha, f, w, dt, dx, axis, high):
+    """The liquid fraction of the strip of a cell of volume fraction f (0 < f < 1), PLIC normal
+    (mx, my) and line constant alpha along its face on the ``high`` or low side of ``axis``, of
+    the width the face velocity w sweeps in dt (at least 1% of a cell): what the geometric
+    transport takes from the cell through that face, per unit of swept volume.  Scalars only
+    (see strip_area)."""
     s = min(max(abs(w) * dt / dx, 0.01), 1.0)
-    return min(strip_area(mx, my, f, s, axis, high) / s, 1.0)
+    if mx == 0.0 and my == 0.0:
+        return min(f * s / s, 1.0)
+    return min(strip_area_alpha(mx, my, alpha, f, s, axis, high) / s, 1.0)
 
 
 @njit(**PARALLEL)
@@ -153,10 +171,11 @@ def donor_densities(F, vol, nbr, held, rho, rho0, u, v, dt, dx, wu, wv, rows, sp
                     mx, my = _normal_open(F, i, j)
                 else:
                     mx, my = _normal_mirrored(F, vol, i, j)
-                wu[i, j, 1] = rho0 * _strip_fraction(mx, my, f, u[i, j], dt, dx, 0, False)
-                wu[i + 1, j, 0] = rho0 * _strip_fraction(mx, my, f, u[i + 1, j], dt, dx, 0, True)
-                wv[i, j, 1] = rho0 * _strip_fraction(mx, my, f, v[i, j], dt, dx, 1, False)
-                wv[i, j + 1, 0] = rho0 * _strip_fraction(mx, my, f, v[i, j + 1], dt, dx, 1, True)
+                al = plic_alpha(abs(mx), abs(my), f)  # the same line for the four strips
+                wu[i, j, 1] = rho0 * _strip_fraction(mx, my, al, f, u[i, j], dt, dx, 0, False)
+                wu[i + 1, j, 0] = rho0 * _strip_fraction(mx, my, al, f, u[i + 1, j], dt, dx, 0, True)
+                wv[i, j, 1] = rho0 * _strip_fraction(mx, my, al, f, v[i, j], dt, dx, 1, False)
+                wv[i, j + 1, 0] = rho0 * _strip_fraction(mx, my, al, f, v[i, j + 1], dt, dx, 1, True)
 
 
 @njit(**SERIAL)
@@ -170,63 +189,66 @@ def _weight(wgt, held, fs, rho0):
 
 
 @njit(**PARALLEL)
-def acoustic_fluxes(M, u, v, au, av, F, held, Fs, rho0, code_u, code_v, wu, wv, dx, dt, fu, fv, colesc, rows, split):
+def acoustic_fluxes(M, u, v, au, av, F, held, Fs, rho0, code_u, code_v, wu, wv, dx, dt, out, colesc, rows, split):
     """The mass fluxes of one acoustic substep (kg per metre of width and second, per dx), from
-    the new face velocities: on every wet face (code > 0) the volume flux u a times its donor's
-    weight (:func:`_weight`) and its donor's ratio, into ``fu`` [nx+1, ny] and ``fv`` [nx, ny+1];
-    nothing comes in through the domain's edges.  A donor's ratio is the share of its outflow it
-    can give, min(1, M / (outflow dt dx)), for a cell that was not held at the start of the step
-    (a film may hold less than its strip's weight lets out over the whole step), 1 for a held one
-    (its outflow is a few thousandths of its content); as the limiter of the geometric sweep
+    the new face velocities: each cell's outflow through each of its four faces, the volume flux
+    out of it (u a, 0 for an inflow or a face without a code) times its weight (:func:`_weight`)
+    and its ratio, into ``out`` [nx, ny, 4] (left, right, bottom, top; the left and bottom ones
+    <= 0, the others >= 0, as the face's flux).  A wet face's flux is then the sum of its two
+    cells' outflows through it, one of which is 0 (:func:`acoustic_cells`); nothing comes in
+    through the domain's edges.  A donor's ratio is the share of its outflow it can give,
+    min(1, M / (outflow dt dx)), for a cell that was not held at the start of the step (a film
+    may hold less than its strip's weight lets out over the whole step), 1 for a held one (its
+    outflow is a few thousandths of its content); as the limiter of the geometric sweep
     (:func:`wallimpact.vof.kernels.transport.sweep`), so M stays >= 0.  Returns the mass that left
     through the domain's edges in dt.
 
-    Each face is written by one cell: its donor, or, with no flow, the cell on its low side (a
-    domain edge's face by its cell; au, av = 0 gives no flow), so the loop over the cells of ``rows`` (which holds both
-    cells of every wet face) has no race; faces without a code are not written and not read."""
+    Every cell of ``rows`` (which holds both cells of every wet face) writes its own four
+    entries, whatever its flow's direction: no race, and no branch on the signs of the noisy
+    velocities of a cavitated bulk (each unpredictable branch of the earlier per-face writes cost
+    more than the flux itself).  Entries of cells outside ``rows`` are not written and are read
+    only through faces without a code, i.e. not at all.  Reads use unsigned indices (see
+    kernels/__init__.py)."""
     nx, ny = F.shape
+    one = np.uint64(1)
     for ck in prange(split.shape[0] - 1):
         i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
         for i in range(split[ck], i_hi):
             esc = 0.0
+            iu = np.uint64(i)
             for j in range(rows[i, 0], rows[i, 1]):
-                h = held[i, j]
-                fs = Fs[i, j]
+                ju = np.uint64(j)
+                h = held[iu, ju]
+                fs = Fs[iu, ju]
                 # the volume fluxes out of the cell through its four faces (0 if in, or no code)
-                wl = min(u[i, j] * au[i, j], 0.0) if code_u[i, j] > 0 else 0.0
-                wr = max(u[i + 1, j] * au[i + 1, j], 0.0) if code_u[i + 1, j] > 0 else 0.0
-                wb = min(v[i, j] * av[i, j], 0.0) if code_v[i, j] > 0 else 0.0
-                wt = max(v[i, j + 1] * av[i, j + 1], 0.0) if code_v[i, j + 1] > 0 else 0.0
-                ml = wl * _weight(wu[i, j, 1], h, fs, rho0)
-                mr = wr * _weight(wu[i + 1, j, 0], h, fs, rho0)
-                mb = wb * _weight(wv[i, j, 1], h, fs, rho0)
-                mt = wt * _weight(wv[i, j + 1, 0], h, fs, rho0)
+                wl = min(u[iu, ju] * au[iu, ju], 0.0) if code_u[iu, ju] > 0 else 0.0
+                wr = max(u[iu + one, ju] * au[iu + one, ju], 0.0) if code_u[iu + one, ju] > 0 else 0.0
+                wb = min(v[iu, ju] * av[iu, ju], 0.0) if code_v[iu, ju] > 0 else 0.0
+                wt = max(v[iu, ju + one] * av[iu, ju + one], 0.0) if code_v[iu, ju + one] > 0 else 0.0
+                ml = wl * _weight(wu[iu, ju, one], h, fs, rho0)
+                mr = wr * _weight(wu[iu + one, ju, 0], h, fs, rho0)
+                mb = wb * _weight(wv[iu, ju, one], h, fs, rho0)
+                mt = wt * _weight(wv[iu, ju + one, 0], h, fs, rho0)
                 r = 1.0
                 if h == 0:
-                    out = (mr - ml + mt - mb) * dt * dx
-                    m = M[i, j]
-                    if F[i, j] <= 0.0:
+                    o = (mr - ml + mt - mb) * dt * dx
+                    m = M[iu, ju]
+                    if F[iu, ju] <= 0.0:
                         r = 0.0  # held no liquid at the start of the step: it has no weight to give
-                    elif out > m:
-                        r = max(m, 0.0) / out
-                # the faces it gives through, the resting faces on its high side, and the domain's
-                # edges (their inflow is 0)
-                if code_u[i, j] > 0 and (u[i, j] < 0.0 or i == 0):
-                    fu[i, j] = ml * r
-                    if i == 0:
-                        esc -= ml * r
-                if code_u[i + 1, j] > 0 and (u[i + 1, j] >= 0.0 or i == nx - 1):
-                    fu[i + 1, j] = mr * r
-                    if i == nx - 1:
-                        esc += mr * r
-                if code_v[i, j] > 0 and (v[i, j] < 0.0 or j == 0):
-                    fv[i, j] = mb * r
-                    if j == 0:
-                        esc -= mb * r
-                if code_v[i, j + 1] > 0 and (v[i, j + 1] >= 0.0 or j == ny - 1):
-                    fv[i, j + 1] = mt * r
-                    if j == ny - 1:
-                        esc += mt * r
+                    elif o > m:
+                        r = max(m, 0.0) / o
+                out[iu, ju, 0] = ml * r
+                out[iu, ju, 1] = mr * r
+                out[iu, ju, 2] = mb * r
+                out[iu, ju, 3] = mt * r
+                if i == 0:
+                    esc -= ml * r
+                if i == nx - 1:
+                    esc += mr * r
+                if j == 0:
+                    esc -= mb * r
+                if j == ny - 1:
+                    esc += mt * r
             colesc[i] = esc * dt * dx
     lost = 0.0
     for i in range(nx):
@@ -236,10 +258,11 @@ def acoustic_fluxes(M, u, v, au, av, F, held, Fs, rho0, code_u, code_v, wu, wv, 
 
 
 @njit(**PARALLEL)
-def acoustic_cells(M, u, v, au, av, vol_c, held, code_u, code_v, fu, fv, dx, dt, rho0, c0, rho_min, alpha, p, pd, pv,
+def acoustic_cells(M, u, v, au, av, vol_c, held, code_u, code_v, out, dx, dt, rho0, c0, rho_min, alpha, p, pd, pv,
                    band, Fs, Fs_new, rows, split):
     """One acoustic substep of the cells of the liquid region, in place: their mass from the
-    face fluxes of :func:`acoustic_fluxes`, then their pressure by the equation of state, the
+    face fluxes of :func:`acoustic_fluxes` (a wet face's flux the sum of its two cells'
+    outflows through it, one of them 0), then their pressure by the equation of state, the
     damped pressure of the next substep (pd = p - alpha rho0 c0 dx div u) and the volume fraction
     the next substep's pressure gradient and fluxes see.
 
@@ -270,42 +293,49 @@ def acoustic_cells(M, u, v, au, av, vol_c, held, code_u, code_v, fu, fv, dx, dt,
     kd = alpha * rho0 * c0
     area = dx * dx
     k = dt * dx
+    one = np.uint64(1)
     for ck in prange(split.shape[0] - 1):
         i_hi = split[ck + 1] if ck < split.shape[0] - 2 else nx
         for i in range(split[ck], i_hi):
+            iu = np.uint64(i)
             for j in range(rows[i, 0], rows[i, 1]):
-                vc = vol_c[i, j]
+                ju = np.uint64(j)
+                vc = vol_c[iu, ju]
                 if vc <= 0.0:
                     continue
-                fl = fu[i, j] if code_u[i, j] > 0 else 0.0
-                fr = fu[i + 1, j] if code_u[i + 1, j] > 0 else 0.0
-                fb = fv[i, j] if code_v[i, j] > 0 else 0.0
-                ft = fv[i, j + 1] if code_v[i, j + 1] > 0 else 0.0
-                m = M[i, j] - k * (fr - fl + ft - fb)
+                fl = 0.0
+                if code_u[iu, ju] > 0:
+                    fl = out[iu, ju, 0] + (out[iu - one, ju, 1] if i > 0 else 0.0)
+                fr = 0.0
+                if code_u[iu + one, ju] > 0:
+                    fr = out[iu, ju, 1] + (out[iu + one, ju, 0] if i < nx - 1 else 0.0)
+                fb = 0.0
+                if code_v[iu, ju] > 0:
+                    fb = out[iu, ju, 2] + (out[iu, ju - one, 3] if j > 0 else 0.0)
+                ft = 0.0
+                if code_v[iu, ju + one] > 0:
+                    ft = out[iu, ju, 3] + (out[iu, ju + one, 2] if j < ny - 1 else 0.0)
+                m = M[iu, ju] - k * (fr - fl + ft - fb)
                 if m < 0.0:
                     m = 0.0  # round-off of an emptied donor (~1e-20): the limiter gave what it held
-                M[i, j] = m
-                div = (u[i + 1, j] * au[i + 1, j] - u[i, j] * au[i, j] + v[i, j + 1] * av[i, j + 1]
-                       - v[i, j] * av[i, j]) / vc
+                M[iu, ju] = m
+                div = (u[iu + one, ju] * au[iu + one, ju] - u[iu, ju] * au[iu, ju] + v[iu, ju + one] * av[iu, ju + one]
+                       - v[iu, ju] * av[iu, ju]) / vc
                 r = m / (vc * area)
-                q = pv[i, j]
-                if band[i, j] == 1:
+                q = pv[iu, ju]
+                if band[iu, ju] == 1:
                     margin = abs(q) + (min(tension, SURFACE_MARGIN * rho0 * c2) if q > 0.0 else 0.0)
                     full = r >= rho0 + (q - margin) / c2
                 else:
                     full = r >= rho0
-                if (not full and Fs[i, j] >= 1.0 and held[i, j] == 1 and r >= rho_min and rho_min < rho0
+                if (not full and Fs[iu, ju] >= 1.0 and held[iu, ju] == 1 and r >= rho_min and rho_min < rho0
                         and _interior_fs(Fs, au, av, i, j)):
                     full = True  # full inside the liquid, in tension: only while it has not cavitated
-                if full:
-                    pc = c2 * (r - rho0)
-                    p[i, j] = pc
-                    pd[i, j] = pc - kd * div
-                    Fs_new[i, j] = 1.0
-                else:
-                    p[i, j] = q
-                    pd[i, j] = q
-                    Fs_new[i, j] = min(max(r / rho0, 0.0), 1.0 - 1e-8)
+                # selects, not branches: whether a cell of a cavitated bulk is full is unpredictable
+                pc = c2 * (r - rho0)
+                p[iu, ju] = pc if full else q
+                pd[iu, ju] = pc - kd * div if full else q
+                Fs_new[iu, ju] = 1.0 if full else min(max(r / rho0, 0.0), 1.0 - 1e-8)
 
 
 @njit(**SERIAL)
@@ -349,3 +379,35 @@ def copy_region(src, dst, rows, split):
         for i in range(split[ck], i_hi):
             for j in range(rows[i, 0], rows[i, 1]):
                 dst[i, j] = src[i, j]
+
+
+@njit(**SERIAL)
+def acoustic_substeps(n, dtau, u, v, ru, rv, pd, p, pv, M, F, held, Fs, Fs_new, au, av, vol, vol_c, code_u, code_v,
+                      wu, wv, out, colesc, band, dx, rho0, c0, rho_min, alpha, full, theta_min, rows, split,
+                      vrows, vsplit, px, py, nxs, nys, x0, y0, probe_dist, g, dry_fraction, wall, t0, wall_t):
+    """The ``n`` acoustic substeps of dt / n = ``dtau`` of one split-explicit step, in one call:
+    on each, :func:`acoustic_faces`, :func:`acoustic_fluxes` and :func:`acoustic_cells` (each of
+    them parallel over the grid's columns), the substep volume fractions swapped, and, after
+    every substep but the last (the step's end records that one), the wall pressure at the
+    probes (``px, py, nxs, nys``; :func:`wallimpact.vof.kernels.wall.probe_pressure` with the
+    substep's fractions) into row k of ``wall`` and its time t0 + (k + 1) dtau into ``wall_t``,
+    for as many substeps as ``wall`` has rows.  (One call instead of four Python calls a
+    substep: their dispatch cost about a third of a substep on the paper scene.)
+
+    Returns the mass that left through the domain's edges, the number of wall rows written,
+    and whether the last substep's fractions are in ``Fs_new`` (n odd: the caller swaps its
+    two buffers so that its ``Fs`` names them)."""
+    lost = 0.0
+    n_wall = 0
+    for k in range(n):
+        acoustic_faces(u, v, ru, rv, pd, Fs, code_u, code_v, dtau, dx, rho0, full, theta_min, vrows, vsplit)
+        lost += acoustic_fluxes(M, u, v, au, av, F, held, Fs, rho0, code_u, code_v, wu, wv, dx, dtau, out, colesc,
+                                rows, split)
+        acoustic_cells(M, u, v, au, av, vol_c, held, code_u, code_v, out, dx, dtau, rho0, c0, rho_min, alpha, p,
+                       pd, pv, band, Fs, Fs_new, rows, split)
+        Fs, Fs_new = Fs_new, Fs
+        if k < n - 1 and k < wall.shape[0]:
+            probe_pressure(px, py, nxs, nys, p, Fs, vol, x0, y0, dx, probe_dist, rho0, g, dry_fraction, pv, wall[k])
+            wall_t[k] = t0 + (k + 1) * dtau
+            n_wall = k + 1
+    return lost, n_wall, n % 2 == 1

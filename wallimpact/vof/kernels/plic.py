@@ -123,12 +123,19 @@ def strip_area(mx, my, f, s, axis, high):
     :func:`_face_fluxes` reads the arrays itself and calls this."""
     if mx == 0.0 and my == 0.0:
         return f * s
+    return strip_area_alpha(mx, my, plic_alpha(abs(mx), abs(my), f), f, s, axis, high)
+
+
+@njit(**SERIAL)
+def strip_area_alpha(mx, my, alpha, f, s, axis, high):
+    """:func:`strip_area` for a normal (mx, my) not (0, 0) whose line constant
+    alpha = plic_alpha(|mx|, |my|, f) is known (it does not depend on the strip's face, so a
+    caller that needs the strips of all four faces computes it once)."""
     if axis == 1:  # swap roles: the strip is along y
         mx, my = my, mx
     # Reflect so that both components are >= 0 (liquid in the corner at the origin).
     flip = mx < 0.0
     ax, ay = abs(mx), abs(my)
-    alpha = plic_alpha(ax, ay, f)
     # Strip on the high side [1-s, 1] becomes [0, s] after a flip, and vice versa.
     if high != flip:
         return max(f - rect_area_below(ax, ay, alpha, 1.0 - s, 1.0), 0.0)
