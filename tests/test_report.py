@@ -253,3 +253,40 @@ def test_compare_pairs_cases_and_refuses_ambiguous_or_missing_tables_writing_not
         r = CliRunner().invoke(main, ["compare", *args, "--out", str(tmp_path / "new" / "c.csv")])
         assert r.exit_code == 2 and r.output.startswith(start) and len(r.output.strip().splitlines()) == 1, r.output
         assert not (tmp_path / "new").exists()
+
+
+def test_compare_spread_widens_the_band_by_how_far_the_reference_moves_by_itself(tmp_path):
+    """`wallimpact compare BASE OTHER --spread S1 --spread S2`: a case's spread is the largest
+    |S / BASE - 1| over the spread sweeps (here 6% from S2, not S1's 3%), and a case is within
+    max(GCI, 2%, spread): OTHER at +5% is outside a 1% GCI band but inside the 6% spread; a case
+    that only one spread sweep has gets no spread (NaN) and is not counted; a spread folder with two
+    cases of one key is refused in one line."""
+    from click.testing import CliRunner
+
+    from wallimpact.cli import main
+
+    def table(name, rows):
+        d = tmp_path / name
+        d.mkdir()
+        pd.DataFrame(rows).to_csv(d / "table1_long.csv", index=False)
+        return d
+
+    row = {"solver": "vof", "v0": 2.0, "impact_stage_pa": 100.0, "gci_impact_stage": 0.01}
+    base = table("base", [{**row, "case": "a", "angle_deg": 0.0}, {**row, "case": "b", "angle_deg": 45.0}])
+    other = table("other", [{**row, "case": "a", "angle_deg": 0.0, "impact_stage_pa": 105.0},
+                            {**row, "case": "b", "angle_deg": 45.0, "impact_stage_pa": 105.0}])
+    s1 = table("s1", [{**row, "case": "a", "angle_deg": 0.0, "impact_stage_pa": 97.0},
+                      {**row, "case": "b", "angle_deg": 45.0, "impact_stage_pa": 120.0}])
+    s2 = table("s2", [{**row, "case": "a", "angle_deg": 0.0, "impact_stage_pa": 106.0}])
+    r = CliRunner().invoke(main, ["compare", str(base), str(other), "--spread", str(s1), "--spread", str(s2),
+                                  "--out", str(tmp_path / "c.csv")])
+    assert r.exit_code == 0, r.output
+    c = pd.read_csv(tmp_path / "c.csv").set_index("case_base")
+    assert abs(c.impact_stage_spread["a"] - 0.06) < 1e-12 and np.isnan(c.impact_stage_spread["b"])
+    assert not c.impact_stage_within_band["a"] and c.impact_stage_within_band_with_spread["a"] == 1.0
+    assert "impact_stage 1/1 within max(GCI, 2%, spread) (0 within the GCI band or 2%" in r.output
+    twice = table("twice", [{**row, "case": "a1", "angle_deg": 0.0}, {**row, "case": "a2", "angle_deg": 0.0}])
+    r = CliRunner().invoke(main, ["compare", str(base), str(other), "--spread", str(twice),
+                                  "--out", str(tmp_path / "new" / "c.csv")])
+    assert r.exit_code == 2 and r.output.startswith("error: --spread: ") and len(r.output.strip().splitlines()) == 1
+    assert not (tmp_path / "new").exists()

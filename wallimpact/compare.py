@@ -10,7 +10,11 @@ and counted.  The summary gives the median ratios per solver and v0, and per sol
 angle; where BASE carries its grid-convergence uncertainty (the ``gci_*`` columns of a sweep run with
 ``--uncertainty``) it also counts, per quantity, the cases whose ratio is within that band or 2%,
 whichever is larger (``<quantity>_within_band``): the equal-accuracy test of a faster method against
-BASE.  Typical use: the alpha > 0 half of Table 1 with trapped air against the same cases
+BASE.  ``--spread DIR`` (repeatable) names reported sweeps of BASE's own method with one setting
+moved (configs/vof_paper_cfl045.yaml and vof_paper_cfl055.yaml: the explicit VOF step at a time
+step 10% shorter and longer): a case's spread is the largest |DIR / BASE - 1| over them, how far
+the reference moves by itself under a change that should not matter, and the cases that have one
+are also counted within max(GCI, 2%, spread) (``<quantity>_within_band_with_spread``).  Typical use: the alpha > 0 half of Table 1 with trapped air against the same cases
 without it (``configs/table1_air.yaml`` against ``configs/table1.yaml``), or the VOF at the paper's
 c0 against c0 = 120 m/s.
 """
@@ -57,24 +61,62 @@ def _table(root: Path, label: str) -> pd.DataFrame:
     return t
 
 
-def compare_sweeps(base: str | Path, other: str | Path) -> tuple[pd.DataFrame, dict]:
+def _spreads(base: pd.DataFrame, spreads, cols: list[str]) -> pd.DataFrame:
+    """Per case of BASE that every sweep of ``spreads`` has: the largest |spread / BASE - 1| of
+    each quantity (column ``<name>_spread``); an empty frame without spreads."""
+    if not spreads:
+        return pd.DataFrame(columns=KEY)
+    tables = [_table(Path(d), "--spread") for d in spreads]
+    m = base[KEY + cols]
+    out = m[KEY].copy()
+    for k, t in enumerate(tables):
+        have = [c for c in cols if c in t.columns]
+        j = m.merge(t[KEY + have], on=KEY, suffixes=("", f"_s{k}"))
+        out = out.merge(j[KEY], on=KEY)
+        for name, col in QUANTITIES.items():
+            if col in have:
+                dev = (j[f"{col}_s{k}"] / j[col].replace(0.0, np.nan) - 1.0).abs()
+                d = pd.DataFrame({**{c: j[c] for c in KEY}, f"{name}_spread": dev})
+                if f"{name}_spread" in out.columns:
+                    out = out.merge(d, on=KEY, suffixes=("", "_new"))
+                    out[f"{name}_spread"] = out[[f"{name}_spread", f"{name}_spread_new"]].max(axis=1, skipna=False)
+                    out = out.drop(columns=f"{name}_spread_new")
+                else:
+                    out = out.merge(d, on=KEY)
+    return out
+
+
+def compare_sweeps(base: str | Path, other: str | Path, spreads=()) -> tuple[pd.DataFrame, dict]:
     """(one row per case the two sweeps share: the quantities of both and their ratios,
-    a summary: per solver and v0 the median ratio of each quantity, and the unmatched counts)."""
+    a summary: per solver and v0 the median ratio of each quantity, and the unmatched counts).
+    ``spreads``: folders of BASE's method with a setting moved (module docstring)."""
     a, b = _table(Path(base), "BASE"), _table(Path(other), "OTHER")
     cols = [c for c in QUANTITIES.values() if c in a.columns and c in b.columns]
     gcis = [GCI[n] for n, c in QUANTITIES.items() if c in cols and GCI.get(n) in a.columns]
     m = a[KEY + ["case"] + cols + gcis].merge(b[KEY + ["case"] + cols], on=KEY, suffixes=("_base", "_other"))
+    spread = _spreads(a, spreads, cols)
+    if spreads:
+        m = m.merge(spread, on=KEY, how="left")
     for name, col in QUANTITIES.items():
         if col in cols:
             m[f"{name}_ratio"] = m[f"{col}_other"] / m[f"{col}_base"].replace(0.0, np.nan)
-    band = {}
+    band, band_spread, spread_median = {}, {}, {}
     for name, col in QUANTITIES.items():
         if col in cols and GCI.get(name) in gcis:
             limit = m[GCI[name]].clip(lower=BAND_FLOOR)
-            ok = (m[f"{name}_ratio"] - 1.0).abs() <= limit
+            dev = (m[f"{name}_ratio"] - 1.0).abs()
+            ok = dev <= limit
             m[f"{name}_within_band"] = ok
             known = m[GCI[name]].notna() & m[f"{name}_ratio"].notna()
             band[name] = {"within": int((ok & known).sum()), "of": int(known.sum())}
+            if f"{name}_spread" in m.columns:
+                sp = m[f"{name}_spread"]
+                has = known & sp.notna()
+                ok2 = dev <= np.maximum(limit, sp.fillna(0.0))
+                m[f"{name}_within_band_with_spread"] = ok2.where(has)
+                band_spread[name] = {"within": int((ok2 & has).sum()), "of": int(has.sum()),
+                                     "within_gci_band_alone": int((ok & has).sum())}
+                spread_median[name] = float(sp[has].median()) if has.any() else float("nan")
     m = m.sort_values(KEY).reset_index(drop=True)
     ratios = [f"{n}_ratio" for n, c in QUANTITIES.items() if c in cols]
     medians = {f"{s} v0={v:g}": {r[:-6]: float(g[r].median()) for r in ratios}
@@ -86,12 +128,15 @@ def compare_sweeps(base: str | Path, other: str | Path) -> tuple[pd.DataFrame, d
                "only_in_base": int(len(a) - len(m)), "only_in_other": int(len(b) - len(m)),
                "median_ratio_other_over_base": medians, "median_ratio_by_sign_of_alpha": by_sign,
                "within_gci_band_or_2pct": band}
+    if spreads:
+        summary.update({"spreads": [str(d) for d in spreads], "median_spread": spread_median,
+                        "within_gci_band_2pct_or_spread": band_spread})
     return m, summary
 
 
-def check_comparison(base: str | Path, other: str | Path) -> tuple[pd.DataFrame, dict]:
-    """The comparison, or one ValueError / FileNotFoundError line naming BASE or OTHER."""
-    table, summary = compare_sweeps(base, other)
+def check_comparison(base: str | Path, other: str | Path, spreads=()) -> tuple[pd.DataFrame, dict]:
+    """The comparison, or one ValueError / FileNotFoundError line naming BASE, OTHER or --spread."""
+    table, summary = compare_sweeps(base, other, spreads)
     if table.empty:
         raise ValueError(f"OTHER: {str(other)!r} is not allowed; expected a sweep with a case of the same solver, "
                          f"angle and v0 as one of BASE {str(base)!r} (they share none)")
@@ -114,5 +159,9 @@ def format_comparison(summary: dict) -> str:
     if band:
         lines.append("within base's GCI band or 2%: "
                      + ", ".join(f"{k} {v['within']}/{v['of']}" for k, v in band.items()))
+    for name, v in (summary.get("within_gci_band_2pct_or_spread") or {}).items():
+        lines.append(f"  with the spread of {', '.join(summary['spreads'])}: {name} {v['within']}/{v['of']} "
+                     f"within max(GCI, 2%, spread) ({v['within_gci_band_alone']} within the GCI band or 2%; "
+                     f"median spread {100 * summary['median_spread'][name]:.1f}%)")
     lines.append(f"  every case: {summary['file']}")
     return "\n".join(lines)

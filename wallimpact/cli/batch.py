@@ -150,7 +150,11 @@ def report(root, definition, reading, uncertainty, force):
 @click.argument("other", type=click.Path(file_okay=False, exists=True))
 @click.option("--out", "out_file", default=None, type=click.Path(dir_okay=False),
               help="CSV file (default: OTHER/compare_with_<BASE's name>.csv).")
-def compare(base, other, out_file):
+@click.option("--spread", "spreads", multiple=True, type=click.Path(file_okay=False, exists=True),
+              help="A reported sweep of BASE's method with one setting moved (repeatable; e.g. "
+                   "results/vof_paper_cfl045): the cases it has are also counted within max(GCI, 2%, "
+                   "|spread / BASE - 1|).")
+def compare(base, other, out_file, spreads):
     """Two reported sweeps case by case: OTHER / BASE for every peak definition, the impulse and
     the peak force, per case and as medians per solver and v0 (from their table1_long.csv).
 
@@ -161,7 +165,7 @@ def compare(base, other, out_file):
         out = Path(out_file) if out_file else Path(other) / f"compare_with_{Path(base).resolve().name}.csv"
         if out.suffix.lower() != ".csv":
             raise ConfigError(f"--out: {str(out)!r} is not allowed; expected a file ending in .csv")
-        table, summary = check_comparison(base, other)  # every input checked before anything is written
+        table, summary = check_comparison(base, other, spreads)  # every input checked before anything is written
         writable_dir(out.parent if str(out.parent) else ".", "--out")
         click.echo(format_comparison(write_comparison(table, summary, out)))
     except (FileNotFoundError, ValueError, ConfigError) as exc:
