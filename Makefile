@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run table1 table1-air table1-vof-paper table1-vof-split table1-paper study impact-study air-study figures docs test test-slow bench lint clean
+.PHONY: install run table1 table1-air table1-vof-paper table1-vof-split vof-cfl-spread table1-paper study impact-study air-study figures docs test test-slow bench lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -39,6 +39,14 @@ table1-vof-paper: $(STAMP)
 table1-vof-split: $(STAMP)
 	$(BIN)/wallimpact sweep configs/table1_vof_split.yaml --out results --uncertainty $(GCI)
 	$(BIN)/wallimpact compare results/table1_vof_paper results/table1_vof_split
+
+## How far the explicit step's own results move with its time step (cfl 0.45 and 0.55 on the nine
+## study scenes, about 25 min), and the split step against the explicit one within that spread.
+vof-cfl-spread: $(STAMP)
+	$(BIN)/wallimpact sweep configs/vof_paper_cfl045.yaml --out results
+	$(BIN)/wallimpact sweep configs/vof_paper_cfl055.yaml --out results
+	$(BIN)/wallimpact compare results/table1_vof_paper results/table1_vof_split \
+		--spread results/vof_paper_cfl045 --spread results/vof_paper_cfl055
 
 ## The same at the paper's resolution (days of CPU on 2 cores).
 table1-paper: $(STAMP)

@@ -14,9 +14,10 @@ BASE.  ``--spread DIR`` (repeatable) names reported sweeps of BASE's own method 
 moved (configs/vof_paper_cfl045.yaml and vof_paper_cfl055.yaml: the explicit VOF step at a time
 step 10% shorter and longer): a case's spread is the largest |DIR / BASE - 1| over them, how far
 the reference moves by itself under a change that should not matter, and the cases that have one
-are also counted within max(GCI, 2%, spread) (``<quantity>_within_band_with_spread``).  Typical use: the alpha > 0 half of Table 1 with trapped air against the same cases
-without it (``configs/table1_air.yaml`` against ``configs/table1.yaml``), or the VOF at the paper's
-c0 against c0 = 120 m/s.
+are also counted within max(GCI, 2%, spread) (``<quantity>_within_band_with_spread``).
+Typical use: the alpha > 0 half of Table 1 with trapped air against the same cases without it
+(``configs/table1_air.yaml`` against ``configs/table1.yaml``), or the VOF at the paper's c0 against
+c0 = 120 m/s.
 """
 
 from __future__ import annotations
