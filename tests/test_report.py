@@ -259,8 +259,8 @@ def test_compare_spread_widens_the_band_by_how_far_the_reference_moves_by_itself
     """`wallimpact compare BASE OTHER --spread S1 --spread S2`: a case's spread is the largest
     |S / BASE - 1| over the spread sweeps (here 6% from S2, not S1's 3%), and a case is within
     max(GCI, 2%, spread): OTHER at +5% is outside a 1% GCI band but inside the 6% spread; a case
-    that only one spread sweep has gets no spread (NaN) and is not counted; a spread folder with two
-    cases of one key is refused in one line."""
+    that only one spread sweep has gets no spread (NaN) and is not counted, and so does a quantity
+    that one spread sweep lacks; a spread folder with two cases of one key is refused in one line."""
     from click.testing import CliRunner
 
     from wallimpact.cli import main
@@ -285,6 +285,14 @@ def test_compare_spread_widens_the_band_by_how_far_the_reference_moves_by_itself
     assert abs(c.impact_stage_spread["a"] - 0.06) < 1e-12 and np.isnan(c.impact_stage_spread["b"])
     assert not c.impact_stage_within_band["a"] and c.impact_stage_within_band_with_spread["a"] == 1.0
     assert "impact_stage 1/1 within max(GCI, 2%, spread) (0 within the GCI band or 2%" in r.output
+    # a spread sweep without the quantity gives it no spread at all (not the other sweeps' alone)
+    bare = table("bare", [{"solver": "vof", "v0": 2.0, "case": "a", "angle_deg": 0.0},
+                          {"solver": "vof", "v0": 2.0, "case": "b", "angle_deg": 45.0}])
+    r = CliRunner().invoke(main, ["compare", str(base), str(other), "--spread", str(s1), "--spread", str(bare),
+                                  "--out", str(tmp_path / "c2.csv")])
+    assert r.exit_code == 0, r.output
+    assert pd.read_csv(tmp_path / "c2.csv").impact_stage_spread.isna().all()
+    assert "impact_stage 0/0 within max(GCI, 2%, spread)" in r.output
     twice = table("twice", [{**row, "case": "a1", "angle_deg": 0.0}, {**row, "case": "a2", "angle_deg": 0.0}])
     r = CliRunner().invoke(main, ["compare", str(base), str(other), "--spread", str(twice),
                                   "--out", str(tmp_path / "new" / "c.csv")])

@@ -71,7 +71,11 @@ def _spreads(base: pd.DataFrame, spreads, cols: list[str]) -> pd.DataFrame:
     m = base[KEY + cols]
     out = m[KEY].copy()
     for k, t in enumerate(tables):
-        have = [c for c in cols if c in t.columns]
+        t = t.copy()
+        for c in cols:
+            if c not in t.columns:
+                t[c] = np.nan  # a quantity one spread sweep lacks has no spread (every one must have it)
+        have = cols
         j = m.merge(t[KEY + have], on=KEY, suffixes=("", f"_s{k}"))
         out = out.merge(j[KEY], on=KEY)
         for name, col in QUANTITIES.items():

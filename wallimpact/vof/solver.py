@@ -448,13 +448,13 @@ class VOFSolver:
                           self._wu, self._wv, self._rows, self._split)
         t1 = time.perf_counter()
         px, py, nxs, nys = self._probe_args
-        lost, self._n_sub_wall, swapped = K.acoustic_substeps(
+        self.escaped_mass, self._n_sub_wall, swapped = K.acoustic_substeps(
             n, dtau, self.u, self.v, self._un, self._vn, self._pd, self.p, self._pv, self.M, self.F, self.held,
             self._Fs, self._Fs_new, g.au, g.av, g.vol, g.vol_c, self._code_u, self._code_v, self._wu, self._wv,
             self._out, self._colerr, self._air_band, self.dx, self.rho0, self.c0, self.rho_min,
             self.damping, FULL, THETA_MIN, self._rows, self._split, vrows, self._vsplit, px, py, nxs, nys, g.x0, g.y0,
-            PROBE_DIST * self.dx, self.g, self.dry_fraction, self._sub_wall, self.time, self._sub_t)
-        self.escaped_mass += lost
+            PROBE_DIST * self.dx, self.g, self.dry_fraction, self._sub_wall, self.time, self._sub_t,
+            float(self.escaped_mass))
         if swapped:
             self._Fs, self._Fs_new = self._Fs_new, self._Fs
         self._sub_dt = dtau

@@ -384,7 +384,7 @@ def copy_region(src, dst, rows, split):
 @njit(**SERIAL)
 def acoustic_substeps(n, dtau, u, v, ru, rv, pd, p, pv, M, F, held, Fs, Fs_new, au, av, vol, vol_c, code_u, code_v,
                       wu, wv, out, colesc, band, dx, rho0, c0, rho_min, alpha, full, theta_min, rows, split,
-                      vrows, vsplit, px, py, nxs, nys, x0, y0, probe_dist, g, dry_fraction, wall, t0, wall_t):
+                      vrows, vsplit, px, py, nxs, nys, x0, y0, probe_dist, g, dry_fraction, wall, t0, wall_t, escaped):
     """The ``n`` acoustic substeps of dt / n = ``dtau`` of one split-explicit step, in one call:
     on each, :func:`acoustic_faces`, :func:`acoustic_fluxes` and :func:`acoustic_cells` (each of
     them parallel over the grid's columns), the substep volume fractions swapped, and, after
@@ -394,10 +394,11 @@ def acoustic_substeps(n, dtau, u, v, ru, rv, pd, p, pv, M, F, held, Fs, Fs_new, 
     for as many substeps as ``wall`` has rows.  (One call instead of four Python calls a
     substep: their dispatch cost about a third of a substep on the paper scene.)
 
-    Returns the mass that left through the domain's edges, the number of wall rows written,
-    and whether the last substep's fractions are in ``Fs_new`` (n odd: the caller swaps its
-    two buffers so that its ``Fs`` names them)."""
-    lost = 0.0
+    Returns ``escaped`` (the mass that has left through the domain's edges so far) plus what left
+    in these substeps, added substep by substep (as the caller did before: the same sum to the bit),
+    the number of wall rows written, and whether the last substep's fractions are in ``Fs_new``
+    (n odd: the caller swaps its two buffers so that its ``Fs`` names them)."""
+    lost = escaped
     n_wall = 0
     for k in range(n):
         acoustic_faces(u, v, ru, rv, pd, Fs, code_u, code_v, dtau, dx, rho0, full, theta_min, vrows, vsplit)
