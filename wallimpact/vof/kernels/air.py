@@ -119,9 +119,6 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
     root_region[_find(parent, atm)] = 0
     n = 1
     for i in range(i0, i1):
-        for j in range(j0, j1):
-            label[i, j] = -1
-    for i in range(i0, i1):
         for k in range(col_first[i - i0], col_first[i - i0 + 1]):
             r = _find(parent, k)
             if root_region[r] < 0:
@@ -129,31 +126,34 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
                 n += 1
             for j in range(start[k], end[k]):
                 label[i, j] = root_region[r]
-    # the interface cells (not held, F >= 1/2) join the first void region beside them (through an
-    # open face), so their void and their pressure are the region's
-    for i in range(i0, i1):
-        for j in range(j0, j1):
-            if held[i, j] == 1 or vol_c[i, j] <= 0.0 or F[i, j] < 0.5:
-                continue
-            c = -1
-            if i > i0 and au[i, j] > 0.0 and (vol_c[i - 1, j] > 0.0 and F[i - 1, j] < 0.5):
-                c = label[i - 1, j]
-            elif i + 1 < i1 and au[i + 1, j] > 0.0 and (vol_c[i + 1, j] > 0.0 and F[i + 1, j] < 0.5):
-                c = label[i + 1, j]
-            elif j > j0 and av[i, j] > 0.0 and (vol_c[i, j - 1] > 0.0 and F[i, j - 1] < 0.5):
-                c = label[i, j - 1]
-            elif j + 1 < j1 and av[i, j + 1] > 0.0 and (vol_c[i, j + 1] > 0.0 and F[i, j + 1] < 0.5):
-                c = label[i, j + 1]
-            label[i, j] = c
+    # One pass over the box: a cell that is neither void nor an interface cell is -1; an interface
+    # cell (not held, F >= 1/2) joins the first void region beside it (through an open face), so
+    # that its void and its pressure are the region's (it reads only void cells' labels, all set
+    # above); and every labelled cell adds its void to its region, in the order of the box, as a
+    # separate pass over the final labels would.
     volume = np.zeros(n)
     from_atm = np.zeros(n)
     overlap = np.zeros((n, max(n_slots, 1)))
     area = dx * dx
     for i in range(i0, i1):
         for j in range(j0, j1):
+            if not (vol_c[i, j] > 0.0 and F[i, j] < 0.5):  # not void: labelled here
+                if held[i, j] == 1 or vol_c[i, j] <= 0.0:
+                    label[i, j] = -1
+                    continue
+                c = -1
+                if i > i0 and au[i, j] > 0.0 and (vol_c[i - 1, j] > 0.0 and F[i - 1, j] < 0.5):
+                    c = label[i - 1, j]
+                elif i + 1 < i1 and au[i + 1, j] > 0.0 and (vol_c[i + 1, j] > 0.0 and F[i + 1, j] < 0.5):
+                    c = label[i + 1, j]
+                elif j > j0 and av[i, j] > 0.0 and (vol_c[i, j - 1] > 0.0 and F[i, j - 1] < 0.5):
+                    c = label[i, j - 1]
+                elif j + 1 < j1 and av[i, j + 1] > 0.0 and (vol_c[i, j + 1] > 0.0 and F[i, j + 1] < 0.5):
+                    c = label[i, j + 1]
+                label[i, j] = c
+                if c < 0:
+                    continue
             c = label[i, j]
-            if c < 0:
-                continue
             v = (1.0 - min(max(F[i, j], 0.0), 1.0)) * vol_c[i, j] * area
             volume[c] += v
             q = prev[i, j]
@@ -178,26 +178,30 @@ def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, pv, p
     pressure, so that a thin sheet of liquid between a pocket and another void feels the pocket on
     one side only."""
     nx, ny = pv.shape
+    pv[:, :] = 0.0
+    in_band[:, :] = 0
+    # One pass: each cell's map entry and void pressure, and a pocket's edge cells spread its band.
+    # (Every write lands where the two passes of before put it, in the same order: pv and in_band
+    # are written only by the pockets' cells, in scan order; p and prev by each cell itself.)
     for i in range(nx):
         for j in range(ny):
-            pv[i, j] = 0.0
-            in_band[i, j] = 0
             if not (i0 <= i < i1 and j0 <= j < j1):
                 prev[i, j] = 0
                 if held[i, j] == 0:
                     p[i, j] = 0.0
                 continue
             c = label[i, j]
-            prev[i, j] = region_id[c] if c >= 0 else -1
-            # a void cell of no pocket is at p = 0, also where a pocket was until now: the equation
-            # of state visits only the liquid's rows, and a void cell beyond them that kept a vented
-            # pocket's pressure would go on pushing the liquid beside it
-            if c >= 0 and region_id[c] <= 0 and held[i, j] == 0:
-                p[i, j] = 0.0
-    for i in range(i0, i1):
-        for j in range(j0, j1):
-            c = label[i, j]
-            if c < 0 or region_id[c] <= 0:
+            if c < 0:
+                prev[i, j] = -1
+                continue
+            rid = region_id[c]
+            prev[i, j] = rid
+            if rid <= 0:
+                # a void cell of no pocket is at p = 0, also where a pocket was until now: the equation
+                # of state visits only the liquid's rows, and a void cell beyond them that kept a vented
+                # pocket's pressure would go on pushing the liquid beside it
+                if held[i, j] == 0:
+                    p[i, j] = 0.0
                 continue
             pr = region_pressure[c]
             if held[i, j] == 0:
@@ -205,12 +209,8 @@ def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, pv, p
             pv[i, j] = pr
             # only a cell on the pocket's edge (a 4-neighbour outside it) spreads the band: the
             # band of an inner cell lies in the edge cells' bands or in the pocket itself
-            if (i > i0 and label[i - 1, j] != c) or (i < i1 - 1 and label[i + 1, j] != c) or \
-                    (j > j0 and label[i, j - 1] != c) or (j < j1 - 1 and label[i, j + 1] != c):
-                edge = True
-            else:
-                edge = False
-            if not edge:
+            if not ((i > i0 and label[i - 1, j] != c) or (i < i1 - 1 and label[i + 1, j] != c) or
+                    (j > j0 and label[i, j - 1] != c) or (j < j1 - 1 and label[i, j + 1] != c)):
                 continue
             for a in range(max(i - band, i0), min(i + band + 1, i1)):
                 for b in range(max(j - band, j0), min(j + band + 1, j1)):
