@@ -64,30 +64,24 @@ def _table(root: Path, label: str) -> pd.DataFrame:
 
 def _spreads(base: pd.DataFrame, spreads, cols: list[str]) -> pd.DataFrame:
     """Per case of BASE that every sweep of ``spreads`` has: the largest |spread / BASE - 1| of
-    each quantity (column ``<name>_spread``); an empty frame without spreads."""
+    each quantity (column ``<name>_spread``; NaN where a spread sweep lacks the quantity or BASE is
+    0); an empty frame without spreads."""
     if not spreads:
         return pd.DataFrame(columns=KEY)
-    tables = [_table(Path(d), "--spread") for d in spreads]
     m = base[KEY + cols]
-    out = m[KEY].copy()
-    for k, t in enumerate(tables):
-        t = t.copy()
-        for c in cols:
-            if c not in t.columns:
-                t[c] = np.nan  # a quantity one spread sweep lacks has no spread (every one must have it)
-        have = cols
-        j = m.merge(t[KEY + have], on=KEY, suffixes=("", f"_s{k}"))
-        out = out.merge(j[KEY], on=KEY)
-        for name, col in QUANTITIES.items():
-            if col in have:
-                dev = (j[f"{col}_s{k}"] / j[col].replace(0.0, np.nan) - 1.0).abs()
-                d = pd.DataFrame({**{c: j[c] for c in KEY}, f"{name}_spread": dev})
-                if f"{name}_spread" in out.columns:
-                    out = out.merge(d, on=KEY, suffixes=("", "_new"))
-                    out[f"{name}_spread"] = out[[f"{name}_spread", f"{name}_spread_new"]].max(axis=1, skipna=False)
-                    out = out.drop(columns=f"{name}_spread_new")
-                else:
-                    out = out.merge(d, on=KEY)
+    names = {n: c for n, c in QUANTITIES.items() if c in cols}
+    out = None
+    for d in spreads:
+        t = _table(Path(d), "--spread").reindex(columns=KEY + cols)  # a quantity it lacks: NaN
+        j = m.merge(t, on=KEY, suffixes=("", "_s"))
+        dev = j[KEY].assign(**{f"{n}_spread": (j[f"{c}_s"] / j[c].replace(0.0, np.nan) - 1.0).abs()
+                               for n, c in names.items()})
+        if out is None:
+            out = dev
+            continue
+        out = out.merge(dev, on=KEY, suffixes=("", "_n"))
+        for n in names:  # np.maximum keeps a NaN: a spread needs every sweep
+            out[f"{n}_spread"] = np.maximum(out[f"{n}_spread"], out.pop(f"{n}_spread_n"))
     return out
 
 

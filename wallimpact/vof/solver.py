@@ -206,6 +206,9 @@ class VOFSolver:
         self._uc = np.zeros(g.shape)
         self._vc = np.zeros(g.shape)
         self._probe_out = np.zeros(len(probes))
+        # the probes' points and normals as contiguous columns, once (the probe kernel reads them every step)
+        self._probe_args = (probes.xy[:, 0].copy(), probes.xy[:, 1].copy(), probes.normal[:, 0].copy(),
+                            probes.normal[:, 1].copy())
         self._implicit = ImplicitPressure(g.shape, rtol=vof.solver_rtol) if self.implicit else None
         if self.implicit:
             self._u_old = np.zeros_like(self.u)
@@ -224,8 +227,6 @@ class VOFSolver:
             self._sub_t = np.zeros(self.substeps - 1)
             self._n_sub_wall = 0
             self._sub_dt = 0.0
-            self._probe_args = (probes.xy[:, 0].copy(), probes.xy[:, 1].copy(), probes.normal[:, 0].copy(),
-                                probes.normal[:, 1].copy())
         self.n_substeps = 0
         # Trapped air (wallimpact.air): the void's pressure per cell, 0 in the open air.
         self._pv = np.zeros(g.shape)
@@ -492,10 +493,9 @@ class VOFSolver:
         hydrostatically to the wall point (see :func:`kernels.probe_pressure`)."""
         t0 = time.perf_counter()
         g = self.grid
-        pr = self.probes
-        K.probe_pressure(pr.xy[:, 0].copy(), pr.xy[:, 1].copy(), pr.normal[:, 0].copy(), pr.normal[:, 1].copy(),
-                         self.p, self.F, g.vol, g.x0, g.y0, self.dx, PROBE_DIST * self.dx, self.rho0, self.g,
-                         self.dry_fraction, self._pv, self._probe_out)
+        px, py, nxs, nys = self._probe_args
+        K.probe_pressure(px, py, nxs, nys, self.p, self.F, g.vol, g.x0, g.y0, self.dx, PROBE_DIST * self.dx, self.rho0,
+                         self.g, self.dry_fraction, self._pv, self._probe_out)
         self.timers["probes"] += time.perf_counter() - t0
         return self._probe_out
 

@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit, prange
 
 from ...jit import PARALLEL, SERIAL
+from .momentum import _grad_p
 from .plic import _normal_mirrored, _normal_open, plic_alpha, strip_area_alpha
 from .region import _u_range, _v_range
 from .state import SURFACE_MARGIN
@@ -47,21 +48,6 @@ def slow_tendency(w, wn, code, dt, rows, axis, split):
                     w[i, j] = 0.0
                 else:
                     wn[i, j] = (wn[i, j] - w[i, j]) * inv
-
-
-@njit(**SERIAL)
-def _grad_p_select(pa, pb, fa, fb, dx, full, theta_min):
-    """:func:`wallimpact.vof.kernels.momentum._grad_p` (the same values, bit for bit) written as
-    selects: which of two neighbours in a cavitated bulk is full is unpredictable, and the
-    branches cost the face update a third of its time.  0 where neither cell is full (between two
-    at least half full cells the ghost-fluid gradient is 0, as there)."""
-    la = fa >= full
-    lb = fb >= full
-    t1 = max(fa - 0.5 + fb, theta_min)
-    t2 = max(fb - 0.5 + fa, theta_min)
-    th = 1.0 if (la and lb) else (t1 if la else t2)
-    gp = (pb - pa) / (th * dx)
-    return gp if (la or lb) else 0.0
 
 
 @njit(**PARALLEL)
@@ -90,7 +76,7 @@ def acoustic_faces(u, v, ru, rv, pd, F, code_u, code_v, dt, dx, rho0, full, thet
                 if code_u[iu, ju] == 0:
                     continue
                 x = u[iu, ju] + dt * ru[iu, ju]
-                u[iu, ju] = x - dt * inv_rho * _grad_p_select(pd[iu - one, ju], pd[iu, ju], F[iu - one, ju], F[iu, ju],
+                u[iu, ju] = x - dt * inv_rho * _grad_p(pd[iu - one, ju], pd[iu, ju], F[iu - one, ju], F[iu, ju],
                                                               dx, full, theta_min)
     for ie in (0, nx):
         inner = 1 if ie == 0 else nx - 1
@@ -111,7 +97,7 @@ def acoustic_faces(u, v, ru, rv, pd, F, code_u, code_v, dt, dx, rho0, full, thet
                 if code_v[iu, ju] == 0:
                     continue
                 x = v[iu, ju] + dt * rv[iu, ju]
-                v[iu, ju] = x - dt * inv_rho * _grad_p_select(pd[iu, ju - one], pd[iu, ju], F[iu, ju - one], F[iu, ju],
+                v[iu, ju] = x - dt * inv_rho * _grad_p(pd[iu, ju - one], pd[iu, ju], F[iu, ju - one], F[iu, ju],
                                                               dx, full, theta_min)
             if j1 > j0 and j0 == 0 and code_v[i, 0] > 0:
                 x = min(v[i, 1], 0.0) if ny > 1 else 0.0

@@ -16,18 +16,17 @@ def _grad_p(pa, pb, fa, fb, dx, full, theta_min):
     difference; from a full cell to a partly void one (F < 1, at the void's pressure: 0, or a
     trapped pocket's) the free surface, where p is the void's, is placed (F_l - 1/2 + F_v) dx from
     the full cell's centre (ghost fluid, at least theta_min dx; exact for a level surface at any
-    height); between two partly void cells 0."""
+    height); between two partly void cells 0.  Written as selects: which of two neighbours in a
+    cavitated bulk is full is unpredictable, and branches cost the split step's face update a
+    third of its time (the values are those of the branches, bit for bit: 1.0 dx is dx, and the
+    division's result is dropped where neither cell is full)."""
     la = fa >= full
     lb = fb >= full
-    if la and lb:
-        return (pb - pa) / dx
-    if la:
-        th = max(fa - 0.5 + fb, theta_min)
-        return (pb - pa) / (th * dx)
-    if lb:
-        th = max(fb - 0.5 + fa, theta_min)
-        return (pb - pa) / (th * dx)
-    return 0.0
+    t1 = max(fa - 0.5 + fb, theta_min)
+    t2 = max(fb - 0.5 + fa, theta_min)
+    th = 1.0 if (la and lb) else (t1 if la else t2)
+    gp = (pb - pa) / (th * dx)
+    return gp if (la or lb) else 0.0
 
 
 @njit(**SERIAL)
