@@ -32,7 +32,7 @@ def test_split_water_hammer_keeps_the_explicit_plateau(substeps):
     about 1/substeps of the explicit step count (32 is held back by the flow Courant limit of
     0.05: 0.05 dx / (0.2 m/s) is 10 explicit steps of 0.5 dx / (20.2 m/s)), and the mass is
     conserved to round-off; the wall is recorded at every substep (the state at the start, then
-    one sample per substep)."""
+    one sample per substep), and the samples' time weights add up to the simulated time."""
     explicit, ref, _ = _hammer({})
     solver, plateau, rec = _hammer({**SPLIT, "vof.substeps": substeps})
     assert abs(plateau / ref - 1) < 1e-4
@@ -41,6 +41,7 @@ def test_split_water_hammer_keeps_the_explicit_plateau(substeps):
     assert solver.diagnostics()["mass"] == pytest.approx(100.0, rel=1e-12)
     # the wall is sampled at every acoustic substep, as the explicit step's at every step
     assert rec.n_records == solver.n_substeps + 1
+    assert rec.w_sum.sum() == pytest.approx(solver.time, rel=1e-12)
 
 
 @pytest.mark.parametrize("depth", [0.5, 0.515])

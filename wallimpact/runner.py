@@ -158,7 +158,9 @@ def record_wall(recorder: WallRecorder, solver, t: float, dt: float) -> None:
     """The wall pressure of the state at t, which holds until the next sample, into the recorder;
     with a solver that samples the wall inside its step (the VOF split step's substeps), first
     those samples of the step that ended at t, and the state at t then holds for the first
-    substep of the next step."""
+    substep of the next step.  ``dt`` is the step about to be taken (Simulation's callbacks),
+    and ``substeps_of`` sees the max|u| that step will use, so the weights of a run add up to
+    its simulated time (test_vof_split)."""
     inner = getattr(solver, "substep_wall_pressures", None)
     if inner is not None:
         times, pressures, dtau = inner()
