@@ -40,13 +40,13 @@ table1-vof-split: $(STAMP)
 	$(BIN)/wallimpact sweep configs/table1_vof_split.yaml --out results --uncertainty $(GCI)
 	$(BIN)/wallimpact compare results/table1_vof_paper results/table1_vof_split
 
-## How far the explicit step's own results move with its time step (cfl 0.45 and 0.55 on the nine
-## study scenes, about 25 min), and the split step against the explicit one within that spread.
+## How far the explicit step's own results move with its time step (cfl 0.45, 0.48, 0.52, 0.55 on the nine
+## study scenes, about 50 min), and the split step against the explicit one within that spread.
 vof-cfl-spread: $(STAMP)
-	$(BIN)/wallimpact sweep configs/vof_paper_cfl045.yaml --out results
-	$(BIN)/wallimpact sweep configs/vof_paper_cfl055.yaml --out results
+	for c in 045 048 052 055; do $(BIN)/wallimpact sweep configs/vof_paper_cfl$$c.yaml --out results || exit 1; done
 	$(BIN)/wallimpact compare results/table1_vof_paper results/table1_vof_split \
-		--spread results/vof_paper_cfl045 --spread results/vof_paper_cfl055
+		--spread results/vof_paper_cfl045 --spread results/vof_paper_cfl048 \
+		--spread results/vof_paper_cfl052 --spread results/vof_paper_cfl055
 
 ## The same at the paper's resolution (days of CPU on 2 cores).
 table1-paper: $(STAMP)

@@ -298,3 +298,28 @@ def test_compare_spread_widens_the_band_by_how_far_the_reference_moves_by_itself
                                   "--out", str(tmp_path / "new" / "c.csv")])
     assert r.exit_code == 2 and r.output.startswith("error: --spread: ") and len(r.output.strip().splitlines()) == 1
     assert not (tmp_path / "new").exists()
+
+
+def test_compare_applies_the_band_alone_where_the_reference_reproduces_itself(tmp_path):
+    """`compare --spread`: a case whose spread (1%, 0.5%) is within its band (GCI 1% -> the 2% floor)
+    is one the reference reproduces, and there the band alone decides: OTHER at +3% is a miss
+    although a wider spread elsewhere would excuse it, +1% is a hit; a case whose spread is 10% is
+    not reproducible at 2% and is not counted among them."""
+    from wallimpact.compare import compare_sweeps
+
+    def table(name, values):
+        d = tmp_path / name
+        d.mkdir()
+        pd.DataFrame([{"solver": "vof", "v0": 2.0, "case": c, "angle_deg": a, "impact_stage_pa": v,
+                       "gci_impact_stage": 0.01} for c, a, v in values]).to_csv(d / "table1_long.csv", index=False)
+        return d
+
+    base = table("base", [("a", 0.0, 100.0), ("b", 45.0, 100.0), ("c", -45.0, 100.0)])
+    other = table("other", [("a", 0.0, 103.0), ("b", 45.0, 105.0), ("c", -45.0, 101.0)])
+    s1 = table("s1", [("a", 0.0, 101.0), ("b", 45.0, 110.0), ("c", -45.0, 99.5)])
+    m, summary = compare_sweeps(base, other, [s1])
+    m = m.set_index("case_base")
+    assert list(m.impact_stage_reproducible[["a", "b", "c"]]) == [True, False, True]
+    s = summary["within_gci_band_2pct_or_spread"]["impact_stage"]
+    assert (s["reproducible"], s["within_gci_band_where_reproducible"]) == (2, 1)
+    assert (s["within"], s["of"]) == (2, 3)  # b within its 10% spread, a outside max(2%, 1%)

@@ -14,7 +14,11 @@ BASE.  ``--spread DIR`` (repeatable) names reported sweeps of BASE's own method 
 moved (configs/vof_paper_cfl045.yaml and vof_paper_cfl055.yaml: the explicit VOF step at a time
 step 10% shorter and longer): a case's spread is the largest |DIR / BASE - 1| over them, how far
 the reference moves by itself under a change that should not matter, and the cases that have one
-are also counted within max(GCI, 2%, spread) (``<quantity>_within_band_with_spread``).
+are also counted within max(GCI, 2%, spread) (``<quantity>_within_band_with_spread``).  A case
+whose spread is itself within the GCI band or 2% is one the reference reproduces at that band
+(``<quantity>_reproducible``): there the band alone is the test, and the summary counts those cases
+and how many of them the other sweep meets; where the spread is wider, a band the reference itself
+misses under an immaterial change cannot tell a faster method's error from that sensitivity.
 Typical use: the alpha > 0 half of Table 1 with trapped air against the same cases without it
 (``configs/table1_air.yaml`` against ``configs/table1.yaml``), or the VOF at the paper's c0 against
 c0 = 120 m/s.
@@ -113,8 +117,13 @@ def compare_sweeps(base: str | Path, other: str | Path, spreads=()) -> tuple[pd.
                 has = known & sp.notna()
                 ok2 = dev <= np.maximum(limit, sp.fillna(0.0))
                 m[f"{name}_within_band_with_spread"] = ok2.where(has)
+                # where the reference reproduces itself within the band, the band alone is the test
+                repro = has & (sp <= limit)
+                m[f"{name}_reproducible"] = repro.where(has)
                 band_spread[name] = {"within": int((ok2 & has).sum()), "of": int(has.sum()),
-                                     "within_gci_band_alone": int((ok & has).sum())}
+                                     "within_gci_band_alone": int((ok & has).sum()),
+                                     "reproducible": int(repro.sum()),
+                                     "within_gci_band_where_reproducible": int((ok & repro).sum())}
                 spread_median[name] = float(sp[has].median()) if has.any() else float("nan")
     m = m.sort_values(KEY).reset_index(drop=True)
     ratios = [f"{n}_ratio" for n, c in QUANTITIES.items() if c in cols]
@@ -161,6 +170,8 @@ def format_comparison(summary: dict) -> str:
     for name, v in (summary.get("within_gci_band_2pct_or_spread") or {}).items():
         lines.append(f"  with the spread of {', '.join(summary['spreads'])}: {name} {v['within']}/{v['of']} "
                      f"within max(GCI, 2%, spread) ({v['within_gci_band_alone']} within the GCI band or 2%; "
-                     f"median spread {100 * summary['median_spread'][name]:.1f}%)")
+                     f"median spread {100 * summary['median_spread'][name]:.1f}%); of the "
+                     f"{v['reproducible']} whose spread is within the GCI band or 2%, "
+                     f"{v['within_gci_band_where_reproducible']} within that band")
     lines.append(f"  every case: {summary['file']}")
     return "\n".join(lines)
