@@ -301,12 +301,15 @@ def test_the_pockets_pressure_is_written_to_their_void_and_a_vented_void_returns
     p = np.full((nx, ny), 500.0)
     p[0, :], p[2, :] = 1.0, 7000.0
     pv, prev, band = np.zeros((nx, ny)), np.zeros((nx, ny), dtype=np.int64), np.zeros((nx, ny), dtype=np.int8)
-    apply_pockets(label, np.array([5, 0]), np.array([2000.0, 0.0]), 0, nx, 0, ny, held, pv, p, prev, 1, band)
+    pbox = np.array([0, 0, 0, 0, ny], dtype=np.int64)  # no pocket yet; every row to write
+    apply_pockets(label, np.array([5, 0]), np.array([2000.0, 0.0]), 0, nx, 0, ny, held, np.ones((nx, ny)), pv, p,
+                  prev, 1, band, pbox)
     assert (p[0] == 2000.0).all() and (p[2] == 0.0).all()
     assert (p[[1, 3, 4, 5]] == 500.0).all()
     assert (pv[0] == 2000.0).all() and (pv[1] == 2000.0).all() and (band[1] == 1).all()
     assert (pv[2:] == 0.0).all() and (band[2:] == 0).all()  # the band does not cross into another void
     assert (prev[0] == 5).all() and (prev[2] == 0).all() and (prev[1] == -1).all()
+    assert list(pbox) == [0, 1, 0, ny, ny]  # the box of the pocket's cells, for the next labelling
 
 
 def test_a_report_of_a_custom_scene_with_air_lists_its_pocket(tmp_path):

@@ -79,30 +79,38 @@ class PocketTracker:
         ``volume[c]`` the void volume of region c, ``atmosphere[c]`` whether it reaches the open
         atmosphere now, ``from_atm[c]`` the part of its volume that was atmosphere at the last
         labelling, ``overlap[c, s]`` the part that was the live pocket ``slots[s]``."""
-        n = len(volume)
+        n, m = len(volume), len(slots)
         ids = np.where(atmosphere, 0, -1).astype(np.int64)
         pressure = np.zeros(n)
-        overlap = overlap.reshape(n, len(slots))
+        overlap = overlap.reshape(n, m)
         # A region too small to hold air keeps none: its part of a pocket's air stays with the rest of the
         # pocket (the regions that can hold it, and the atmosphere's part, which is vented).
         volume = np.asarray(volume, dtype=float)
-        was_air = np.asarray(from_atm, dtype=float) + overlap.sum(axis=1)
+        from_atm = np.asarray(from_atm, dtype=float)
+        was_air = from_atm + overlap.sum(axis=1)
         vapour = ~atmosphere & (was_air < VAPOUR_SHARE * volume)
         holds = atmosphere | ((volume >= self.min_volume) & ~vapour)
+        cand = np.flatnonzero(~atmosphere & holds)
+        if m == 0 and cand.size == 0:
+            return ids, pressure  # no pocket live and no region to seal
         # each live pocket's volume at the last labelling, as found now: its air is shared over the
         # regions that hold it; a part that went into cavitation voids takes its share with it (lost)
         # unless it is the smaller part (a sliver), whose air the rest keeps
         into_holding = overlap[holds].sum(axis=0)
         into_vapour = overlap[vapour].sum(axis=0)
-        totals = np.where(into_vapour < into_holding, into_holding, into_holding + into_vapour)
+        totals = np.where(into_vapour < into_holding, into_holding, into_holding + into_vapour).tolist()
         air = {pid: self.live[pid].v_atm for pid in slots}  # the air before this update
+        # The candidates' rows as Python lists (a few regions and pockets: cheaper than numpy calls).
+        candidates = cand.tolist()
+        rows = overlap[cand].tolist()
+        cand_atm = from_atm[cand].tolist()
+        cand_vol = volume[cand].tolist()
         # Ids: every (region, pocket) overlap, the largest first, gives the pocket's id to the region
         # holding most of it, one id a region; a region whose void was mostly atmosphere at the last
         # labelling is a new seal (a new id, counted), whatever sliver of a pocket it also holds.
-        candidates = [int(c) for c in np.nonzero(~atmosphere & holds)[0]]
-        sealed_now = {c for c in candidates if from_atm[c] > (overlap[c].max() if overlap.shape[1] else 0.0)}
-        pairs = sorted(((float(overlap[c, s]), c, slots[s]) for c in candidates if c not in sealed_now
-                        for s in np.nonzero(overlap[c] > 0)[0]), key=lambda x: (-x[0], x[1], x[2]))
+        sealed_now = {c for c, row, fa in zip(candidates, rows, cand_atm) if fa > (max(row) if m else 0.0)}
+        pairs = sorted(((row[k], c, slots[k]) for c, row in zip(candidates, rows) if c not in sealed_now
+                        for k in range(m) if row[k] > 0), key=lambda x: (-x[0], x[1], x[2]))
         heir_of: dict[int, int] = {}  # region -> the pocket id it carries on
         carried_ids: set[int] = set()
         for _, c, pid in pairs:
@@ -110,17 +118,17 @@ class PocketTracker:
                 heir_of[c] = pid
                 carried_ids.add(pid)
         carried: set[int] = set()
-        for c in candidates:
-            parts = sorted(((float(overlap[c, s]), slots[s]) for s in np.nonzero(overlap[c] > 0)[0]), reverse=True)
-            v_atm = float(from_atm[c]) + sum(air[pid] * o / totals[slots.index(pid)] for o, pid in parts)
-            vol = float(volume[c])
+        for c, row, fa, vol in zip(candidates, rows, cand_atm, cand_vol):
+            parts = sorted(((row[k], k) for k in range(m) if row[k] > 0), key=lambda x: (x[0], slots[x[1]]),
+                           reverse=True)
+            v_atm = fa + sum(air[slots[k]] * o / totals[k] for o, k in parts)
             if v_atm <= 0.0:
                 continue  # vapour born in the liquid
             heir = heir_of.get(c)
             if heir is None:  # sealed now, or a part split off a pocket another region carries on
                 heir = self.next_id
                 self.next_id += 1
-                self.live[heir] = Pocket(heir, v_atm, t, v_sealed=vol, parents=tuple(pid for _, pid in parts))
+                self.live[heir] = Pocket(heir, v_atm, t, v_sealed=vol, parents=tuple(slots[k] for _, k in parts))
                 self.n_sealed += 1 if (c in sealed_now or not parts) else 0
             pocket = self.live[heir]
             carried.add(heir)

@@ -103,9 +103,9 @@ MIN_PARALLEL_CELLS = 10_000
 # the pocket's (kernels.equation_of_state), and a pressure held for 4 steps lags the surface's by
 # about the acoustic time of a cell: the surface then tears in the suction phase (the two-pocket
 # oscillation's expanding pocket swung erratically with 4, follows the adiabat with 2 and 1).
-# Labelling costs ~0.47 ms on the paper scene's 0.01 m grid at alpha = +45 deg (0.22 labelling, 0.18
-# writing the pockets back, 0.07 the tracker; one thread), so every 2 steps ~11% of a step
-# (bench/bench_air.py, docs/performance.md).
+# Labelling costs ~0.33 ms on the paper scene's 0.01 m grid at alpha = +45 deg, 2 m/s (0.15 labelling,
+# 0.1 writing the pockets back, 0.07 the tracker; one thread), so every 2 steps ~8% of a step, 11% at
+# 6 m/s (bench/bench_air.py, docs/performance.md).
 AIR_EVERY = 2
 # A void region of fewer cells than this (a bubble less than 4 cells across) holds no air: the PLIC
 # interface cannot resolve it, and its volume changes by large fractions from step to step, so an
@@ -241,6 +241,11 @@ class VOFSolver:
             self._air_prev = np.zeros(g.shape, dtype=np.int64)
             self._air_label = np.full(g.shape, -1, dtype=np.int64)
             self._air_parent = np.zeros(3 * ((nx * (ny + 1)) // 2 + nx + 1) + 2, dtype=np.int64)
+            # the box of the last labelling's pocket cells, and the row below which it wrote (all at first)
+            self._air_pbox = np.array([0, 0, 0, 0, ny], dtype=np.int64)
+            # the open cells the air model sees: not the dry cavities the walls close off (kernels.dry_cavities)
+            self._air_vol = np.where(K.dry_cavities(g.vol_c, g.au, g.av, self.M), 0.0, g.vol_c)
+            self._air_open_rows = K.open_air_rows(self._air_vol, g.au, g.av)  # where the labelling may stop
         self.mass0 = float(math.fsum(self.M.ravel()))
         self.escaped_mass = 0.0
         self.time = 0.0
@@ -308,20 +313,28 @@ class VOFSolver:
     def _update_air(self) -> None:
         """Label the void, update the pockets (wallimpact.air), write their pressure to the void."""
         g = self.grid
-        # the whole grid: a pocket is bounded by liquid and walls, so it may reach beyond the liquid's
-        # own bounding box (under an overhanging wall it lies between the block and the wall's foot)
-        i0, i1, j0, j1 = 0, g.nx, 0, g.ny
+        # Every column, from the floor up to a row above the liquid's region (the liquid grown by 2
+        # cells), the last labelling's pockets and any void the walls close off above them
+        # (kernels.open_air_rows): a pocket is bounded by liquid and walls, so it may reach beyond the
+        # liquid's own bounding box (under an overhanging wall it lies between the block and the
+        # wall's foot), but above that row all of the void is open air.  The labels, volumes and
+        # pressures are those of the whole grid's labelling, to the bit; the empty rows above (most
+        # of a tall domain) cost nothing.
+        i0, i1, j0 = 0, g.nx, 0
+        j1 = min(g.ny, max(int(self._rows[:, 1].max(initial=0)), int(self._air_pbox[3])) + 1)
+        while not self._air_open_rows[j1]:
+            j1 += 1
         tracker = self.air
         slots = sorted(tracker.live)
         slot_of = np.full(tracker.next_id + 1, -1, dtype=np.int64)
         for s, pid in enumerate(slots):
             slot_of[pid] = s
         volume, atmosphere, from_atm, overlap = K.label_voids(
-            self.held, g.vol_c, g.au, g.av, self.F, self.dx, i0, i1, j0, j1, self._air_prev, slot_of, len(slots),
-            self._air_parent, self._air_label)
+            self.held, self._air_vol, g.au, g.av, self.F, self.dx, i0, i1, j0, j1, self._air_prev, slot_of,
+            len(slots), self._air_pbox, self._air_parent, self._air_label)
         ids, pressure = tracker.update(self.time, volume, atmosphere, from_atm, overlap[:, :len(slots)], slots)
-        K.apply_pockets(self._air_label, ids, pressure, i0, i1, j0, j1, self.held, self._pv, self.p, self._air_prev,
-                        AIR_BAND, self._air_band)
+        K.apply_pockets(self._air_label, ids, pressure, i0, i1, j0, j1, self.held, self._air_vol, self._pv, self.p,
+                        self._air_prev, AIR_BAND, self._air_band, self._air_pbox)
 
     def air_pockets(self) -> list:
         """The live pockets (wallimpact.air.Pocket), for the run loop's air record."""

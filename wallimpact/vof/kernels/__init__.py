@@ -44,7 +44,9 @@ from .acoustic import (  # noqa: F401
 )
 from .air import (  # noqa: F401
     apply_pockets,
+    dry_cavities,
     label_voids,
+    open_air_rows,
 )
 from .diagnostics import (  # noqa: F401
     cell_velocity,

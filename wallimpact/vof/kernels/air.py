@@ -42,7 +42,7 @@ def _join(parent, a, b):
 
 
 @njit(**SERIAL)
-def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slots, parent, label):
+def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slots, pbox, parent, label):
     """Label the void cells of the box [i0, i1) x [j0, j1) into connected regions.
 
     By runs: the void cells of each column i form runs of consecutive j (joined through open
@@ -51,12 +51,16 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
     few per column, not on cells.
 
     ``prev`` [nx, ny] is the last labelling's map (>0 a pocket id, 0 atmosphere, -1 neither);
-    ``slot_of`` maps a pocket id to its column of the overlap table (-1: not live); ``parent``
+    ``slot_of`` maps a pocket id to its column of the overlap table (-1: not live); ``pbox``
+    [i0, i1, j0, j1] the box holding every cell that was a pocket's (apply_pockets); ``parent``
     (int64, size >= 3 (i1 - i0) (j1 - j0) / 2 + 2 (i1 - i0) + 2) is work space; ``label`` [nx, ny]
     receives the region of every void cell of the box and of the interface cells beside a region
     (0 .. n - 1; -1 for the other cells).  Returns (volume [n]: void volume = sum (1 - F)
     capacity; atmosphere [n]; from_atm [n]: the volume of cells that were atmosphere; overlap
-    [n, n_slots]: the volume of cells that were each live pocket)."""
+    [n, n_slots]: the volume of cells that were each live pocket).  The atmosphere (region 0)
+    gets only its overlap, from the cells within ``pbox``: its volume and from_atm stay 0 (what
+    the pockets' bookkeeping needs of it is which pocket's air it took; summing the open air's
+    void would be most of the work on a tall domain)."""
     nx, ny = held.shape
     width = i1 - i0
     cap = (parent.shape[0] - 2) // 3  # the room for runs: parent, start and end share the array
@@ -68,12 +72,12 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
         col_first[i - i0] = n_runs
         j = j0
         while j < j1:
-            if not (vol_c[i, j] > 0.0 and F[i, j] < 0.5):  # (written out: a helper taking arrays costs a call)
+            if not (F[i, j] < 0.5 and vol_c[i, j] > 0.0):  # (written out: a helper taking arrays costs a call)
                 j += 1
                 continue
             a = j
             j += 1
-            while j < j1 and (vol_c[i, j] > 0.0 and F[i, j] < 0.5) and av[i, j] > 0.0:
+            while j < j1 and (F[i, j] < 0.5 and vol_c[i, j] > 0.0) and av[i, j] > 0.0:
                 j += 1
             start[n_runs] = a
             end[n_runs] = j
@@ -136,24 +140,31 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
     overlap = np.zeros((n, max(n_slots, 1)))
     area = dx * dx
     for i in range(i0, i1):
+        in_pbox_i = pbox[0] <= i < pbox[1]
         for j in range(j0, j1):
-            if not (vol_c[i, j] > 0.0 and F[i, j] < 0.5):  # not void: labelled here
+            if not (F[i, j] < 0.5 and vol_c[i, j] > 0.0):  # not void: labelled here
                 if held[i, j] == 1 or vol_c[i, j] <= 0.0:
                     label[i, j] = -1
                     continue
                 c = -1
-                if i > i0 and au[i, j] > 0.0 and (vol_c[i - 1, j] > 0.0 and F[i - 1, j] < 0.5):
+                if i > i0 and F[i - 1, j] < 0.5 and vol_c[i - 1, j] > 0.0 and au[i, j] > 0.0:
                     c = label[i - 1, j]
-                elif i + 1 < i1 and au[i + 1, j] > 0.0 and (vol_c[i + 1, j] > 0.0 and F[i + 1, j] < 0.5):
+                elif i + 1 < i1 and F[i + 1, j] < 0.5 and vol_c[i + 1, j] > 0.0 and au[i + 1, j] > 0.0:
                     c = label[i + 1, j]
-                elif j > j0 and av[i, j] > 0.0 and (vol_c[i, j - 1] > 0.0 and F[i, j - 1] < 0.5):
+                elif j > j0 and F[i, j - 1] < 0.5 and vol_c[i, j - 1] > 0.0 and av[i, j] > 0.0:
                     c = label[i, j - 1]
-                elif j + 1 < j1 and av[i, j + 1] > 0.0 and (vol_c[i, j + 1] > 0.0 and F[i, j + 1] < 0.5):
+                elif j + 1 < j1 and F[i, j + 1] < 0.5 and vol_c[i, j + 1] > 0.0 and av[i, j + 1] > 0.0:
                     c = label[i, j + 1]
                 label[i, j] = c
                 if c < 0:
                     continue
             c = label[i, j]
+            if c == 0:  # the atmosphere: only where a pocket was
+                if in_pbox_i and pbox[2] <= j < pbox[3]:
+                    q = prev[i, j]
+                    if q > 0 and q < slot_of.shape[0] and slot_of[q] >= 0:
+                        overlap[0, slot_of[q]] += (1.0 - min(max(F[i, j], 0.0), 1.0)) * vol_c[i, j] * area
+                continue
             v = (1.0 - min(max(F[i, j], 0.0), 1.0)) * vol_c[i, j] * area
             volume[c] += v
             q = prev[i, j]
@@ -167,28 +178,57 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
 
 
 @njit(**SERIAL)
-def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, pv, p, prev, band, in_band):
+def _label_at(label, vol_c, i, j, i0, i1, j0, j1):
+    """A cell's label as the whole grid's labelling gives it: inside the box its own; outside it
+    (no liquid there: label_voids' box is chosen so) 0, the atmosphere, for an open cell and -1
+    for a wall."""
+    if i0 <= i < i1 and j0 <= j < j1:
+        return label[i, j]
+    return 0 if vol_c[i, j] > 0.0 else -1
+
+
+@njit(**SERIAL)
+def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, vol_c, pv, p, prev, band, in_band,
+                  pbox):
     """Write the regions' pocket ids into ``prev`` (the next labelling's map: a pocket id, 0 for the
-    atmosphere, which is every cell outside the box, -1 for a cell that is not void), and their
+    atmosphere, which is every open cell outside the box, -1 for a cell that is not void), and their
     gauge pressure into ``pv`` and into ``p`` of every void cell (0 in the void of no pocket).
     The liquid cells within ``band`` cells of a pocket's are marked in ``in_band`` and get the
     pocket's pressure in ``pv`` as well (it is the void pressure a full cell holds against in the
     equation of state, so that a cell that comes to the pocket's surface before the next labelling
     meets the pocket at its pressure); the void cells of other regions keep their own region's
     pressure, so that a thin sheet of liquid between a pocket and another void feels the pocket on
-    one side only."""
+    one side only.  Every cell ends as the labelling of the whole grid leaves it (outside the box:
+    :func:`_label_at`).
+
+    ``pbox`` [5]: in, ``pbox[4]`` the row below which the last call wrote (the rows from there up
+    hold what this call would write: the open air's prev 0, a wall's -1, pv 0, in_band 0, p 0,
+    untouched since, for no other kernel writes beyond the liquid's rows); out, [i0, i1, j0, j1]
+    the box of the cells given a pocket's id (empty: i1 = i0 = 0), for the next labelling, and
+    ``pbox[4]`` the row below which this call wrote (the box and the band spread above it)."""
     nx, ny = pv.shape
-    pv[:, :] = 0.0
-    in_band[:, :] = 0
-    # One pass: each cell's map entry and void pressure, and a pocket's edge cells spread its band.
-    # (Every write lands where the two passes of before put it, in the same order: pv and in_band
-    # are written only by the pockets' cells, in scan order; p and prev by each cell itself.)
+    jw = min(max(pbox[4], j1), ny)  # the rows this call visits: [0, jw)
+    # First pass, over every cell once: its map entry, void pressure and band flag (0 until the
+    # second pass), and the list of the pockets' edge cells (a 4-neighbour outside the pocket).
+    # Second pass: each edge cell, in scan order, spreads its pocket's band.  (Every value lands as
+    # with the band spread during the scan: a cell of a pocket gets its own pressure from both
+    # writes, a band write never reaches another region's void, and the band writes to a liquid
+    # cell come in the same order, so the last is the same.)
+    edge = np.empty(nx * jw, dtype=np.int64)
+    n_edge = 0
+    bi0, bi1, bj0, bj1 = nx, 0, ny, 0
     for i in range(nx):
-        for j in range(ny):
-            if not (i0 <= i < i1 and j0 <= j < j1):
-                prev[i, j] = 0
-                if held[i, j] == 0:
-                    p[i, j] = 0.0
+        in_i = i0 <= i < i1
+        for j in range(jw):
+            pv[i, j] = 0.0
+            in_band[i, j] = 0
+            if not (in_i and j0 <= j < j1):  # the open air, or a wall
+                if vol_c[i, j] > 0.0:
+                    prev[i, j] = 0
+                    if held[i, j] == 0:
+                        p[i, j] = 0.0
+                else:
+                    prev[i, j] = -1
                 continue
             c = label[i, j]
             if c < 0:
@@ -207,14 +247,115 @@ def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, pv, p
             if held[i, j] == 0:
                 p[i, j] = pr
             pv[i, j] = pr
-            # only a cell on the pocket's edge (a 4-neighbour outside it) spreads the band: the
-            # band of an inner cell lies in the edge cells' bands or in the pocket itself
-            if not ((i > i0 and label[i - 1, j] != c) or (i < i1 - 1 and label[i + 1, j] != c) or
-                    (j > j0 and label[i, j - 1] != c) or (j < j1 - 1 and label[i, j + 1] != c)):
+            bi0, bi1, bj0, bj1 = min(bi0, i), max(bi1, i + 1), min(bj0, j), max(bj1, j + 1)
+            # only a cell on the pocket's edge spreads the band: the band of an inner cell lies in the
+            # edge cells' bands or in the pocket itself
+            if i0 < i < i1 - 1 and j0 < j < j1 - 1:  # (the common case: all four inside the box)
+                on_edge = (label[i - 1, j] != c or label[i + 1, j] != c or label[i, j - 1] != c or
+                           label[i, j + 1] != c)
+            else:
+                on_edge = ((i > 0 and _label_at(label, vol_c, i - 1, j, i0, i1, j0, j1) != c) or
+                           (i < nx - 1 and _label_at(label, vol_c, i + 1, j, i0, i1, j0, j1) != c) or
+                           (j > 0 and _label_at(label, vol_c, i, j - 1, i0, i1, j0, j1) != c) or
+                           (j < ny - 1 and _label_at(label, vol_c, i, j + 1, i0, i1, j0, j1) != c))
+            if on_edge:
+                edge[n_edge] = i * ny + j
+                n_edge += 1
+    if bi1 > bi0:
+        pbox[0], pbox[1], pbox[2], pbox[3] = bi0, bi1, bj0, bj1
+    else:
+        pbox[0], pbox[1], pbox[2], pbox[3] = 0, 0, 0, 0
+    top = j1
+    for e in range(n_edge):
+        i = edge[e] // ny
+        j = edge[e] - i * ny
+        c = label[i, j]
+        pr = region_pressure[c]
+        a0, a1 = max(i - band, 0), min(i + band + 1, nx)
+        b0, b1 = max(j - band, 0), min(j + band + 1, ny)
+        inside = i0 <= a0 and a1 <= i1 and j0 <= b0 and b1 <= j1
+        for a in range(a0, a1):
+            for b in range(b0, b1):
+                la = label[a, b] if inside else _label_at(label, vol_c, a, b, i0, i1, j0, j1)
+                if la < 0 or la == c:  # the liquid around the pocket, not another region's void
+                    pv[a, b] = pr
+                    in_band[a, b] = 1
+        if not inside:  # the band may reach above the box
+            top = max(top, b1)
+    pbox[4] = top
+
+
+@njit(**SERIAL)
+def dry_cavities(vol_c, au, av, M):
+    """The open cells no path of open faces joins to the domain's edge and whose component holds
+    no liquid (M = 0 in all of it): the slivers of cut cells the walls close off, and any cavity
+    inside a wall.  No liquid can ever reach them, so they are neither atmosphere nor pocket; the
+    air model treats them as wall (a cavity of more than the smallest pocket's volume would
+    otherwise be sealed as a pocket at the first labelling).  A closed container that holds
+    liquid (the piston of the tests) is not one."""
+    nx, ny = vol_c.shape
+    atm = nx * ny
+    parent = np.arange(nx * ny + 1)
+    for i in range(nx):
+        for j in range(ny):
+            if not vol_c[i, j] > 0.0:
                 continue
-            for a in range(max(i - band, i0), min(i + band + 1, i1)):
-                for b in range(max(j - band, j0), min(j + band + 1, j1)):
-                    la = label[a, b]
-                    if la < 0 or la == c:  # the liquid around the pocket, not another region's void
-                        pv[a, b] = pr
-                        in_band[a, b] = 1
+            k = i * ny + j
+            if i > 0 and au[i, j] > 0.0 and vol_c[i - 1, j] > 0.0:
+                _join(parent, k, k - ny)
+            if j > 0 and av[i, j] > 0.0 and vol_c[i, j - 1] > 0.0:
+                _join(parent, k, k - 1)
+            if i == 0 or i == nx - 1 or j == 0 or j == ny - 1:
+                _join(parent, k, atm)
+    wet = np.zeros(nx * ny + 1, dtype=np.bool_)
+    for i in range(nx):
+        for j in range(ny):
+            if vol_c[i, j] > 0.0 and M[i, j] != 0.0:
+                wet[_find(parent, i * ny + j)] = True
+    dry = np.zeros((nx, ny), dtype=np.bool_)
+    root_atm = _find(parent, atm)
+    for i in range(nx):
+        for j in range(ny):
+            if vol_c[i, j] > 0.0:
+                r = _find(parent, i * ny + j)
+                dry[i, j] = r != root_atm and not wet[r]
+    return dry
+
+
+@njit(**SERIAL)
+def open_air_rows(vol_c, au, av):
+    """ok[r] for r = 0 .. ny: whether every open cell of the rows j >= r reaches the open
+    atmosphere (the domain's edge, as in label_voids) through open faces between cells of those
+    rows alone.  Static (the walls).  Where no liquid lies at j >= r and ok[r], the labelling may
+    stop at row r: all of the void above is the atmosphere's, whatever the liquid does below."""
+    nx, ny = vol_c.shape
+    atm = nx * ny
+    parent = np.arange(nx * ny + 1)
+    ok = np.zeros(ny + 1, dtype=np.bool_)
+    ok[ny] = True
+    n_closed = 0  # the components of the rows added so far that do not reach the atmosphere
+    nbrs = np.empty(3, dtype=np.int64)
+    for j in range(ny - 1, -1, -1):
+        for i in range(nx):
+            if not vol_c[i, j] > 0.0:
+                continue
+            k = i * ny + j
+            n_closed += 1  # a component of its own, until joined
+            m = 0
+            if i > 0 and au[i, j] > 0.0 and vol_c[i - 1, j] > 0.0:
+                nbrs[m] = k - ny
+                m += 1
+            if j < ny - 1 and av[i, j + 1] > 0.0 and vol_c[i, j + 1] > 0.0:
+                nbrs[m] = k + 1
+                m += 1
+            if i == 0 or i == nx - 1 or j == 0 or j == ny - 1:
+                nbrs[m] = atm
+                m += 1
+            for q in range(m):
+                ra = _find(parent, k)
+                rb = _find(parent, nbrs[q])
+                if ra != rb:
+                    _join(parent, ra, rb)
+                    n_closed -= 1  # two components become one, or one joins the atmosphere
+        ok[j] = n_closed == 0
+    return ok
