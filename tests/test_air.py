@@ -338,3 +338,72 @@ def test_a_report_of_a_custom_scene_with_air_lists_its_pocket(tmp_path):
     summary = json.loads((tmp_path / "custom" / "summary.json").read_text())
     assert list(summary["air"]["first_pocket_max_pressure_pa"]) == ["vof custom scenes"]
     assert pd.read_csv(tmp_path / "custom" / "table1_long.csv").gci_impulse.isna().all()
+
+
+def _cup_grid():
+    """A 12 x 14 grid: liquid in rows 0-5 everywhere (F = 1), an inverted cup of wall (columns 4
+    and 8 from row 6 to 10, its ceiling row 10) whose inside (columns 5-7, rows 6-9) the liquid
+    seals from below, so its pocket reaches 4 rows above the liquid; and one open cell walled in
+    on all sides at (10, 12), a dry sliver."""
+    nx, ny = 12, 14
+    vol = np.ones((nx, ny))
+    vol[4, 6:11] = vol[8, 6:11] = 0.0
+    vol[4:9, 10] = 0.0
+    vol[9:12, 11:14] = 0.0
+    vol[10, 12] = 1.0
+    au = np.zeros((nx + 1, ny))
+    au[1:nx] = (vol[:-1] > 0) & (vol[1:] > 0)
+    av = np.zeros((nx, ny + 1))
+    av[:, 1:ny] = (vol[:, :-1] > 0) & (vol[:, 1:] > 0)
+    F = np.zeros((nx, ny))
+    F[:, :6] = 1.0
+    return vol, au, av, F
+
+
+def test_the_labelling_box_gives_the_whole_grids_pockets_to_the_bit():
+    """kernels.label_voids and apply_pockets on the cup grid, twice (the pocket seals, then the
+    liquid rises a row into the cup and compresses it), once over the whole grid and once over
+    the rows the solver labels: up to the first row above the liquid (rows 0-5, grown by 2) from
+    which every open cell reaches the domain's edge through the rows above (open_air_rows: row 10,
+    the cup's ceiling, not row 9, which would cut the pocket: the test fails with it).  The dry sliver is no region
+    (dry_cavities).  The regions' volumes (but the atmosphere's, not summed in the box), the
+    pockets, their pressures, the map, p, pv and the band are the same to the bit."""
+    from wallimpact.vof.kernels import apply_pockets, dry_cavities, label_voids, open_air_rows
+    vol, au, av, F = _cup_grid()
+    nx, ny = vol.shape
+    dry = dry_cavities(vol, au, av, F)
+    assert dry[10, 12] and dry.sum() == 1  # the cup holds no liquid of its own but is not closed by walls alone
+    vol = np.where(dry, 0.0, vol)
+    ok = open_air_rows(vol, au, av)
+    assert list(np.nonzero(ok)[0]) == [0, 1, 2, 3, 4, 5] + list(range(10, ny + 1))
+    j_box = next(r for r in range(6 + 2 + 1, ny + 1) if ok[r])
+    assert j_box == 10
+    runs = {}
+    for name, j1 in (("grid", ny), ("box", j_box)):
+        held = np.zeros((nx, ny), dtype=np.int8)
+        prev, label = np.zeros((nx, ny), dtype=np.int64), np.full((nx, ny), -1, dtype=np.int64)
+        parent = np.zeros(3 * ((nx * (ny + 1)) // 2 + nx + 1) + 2, dtype=np.int64)
+        pv, p, band = np.zeros((nx, ny)), np.zeros((nx, ny)), np.zeros((nx, ny), dtype=np.int8)
+        pbox = np.array([0, 0, 0, 0, ny], dtype=np.int64)
+        tracker = PocketTracker(101325.0, 1.4, min_volume=1e-9)
+        Fk = F.copy()
+        out = []
+        for step in range(2):
+            if step == 1:
+                Fk[5:8, 6] = 1.0  # the liquid rises into the cup
+            slots = sorted(tracker.live)
+            slot_of = np.full(tracker.next_id + 1, -1, dtype=np.int64)
+            for s, pid in enumerate(slots):
+                slot_of[pid] = s
+            volume, atm, fa, ov = label_voids(held, vol, au, av, Fk, 0.1, 0, nx, 0, j1, prev, slot_of, len(slots),
+                                              pbox, parent, label)
+            ids, pr = tracker.update(0.1 * step, volume, atm, fa, ov[:, :len(slots)], slots)
+            apply_pockets(label, ids, pr, 0, nx, 0, j1, held, vol, pv, p, prev, 2, band, pbox)
+            out.append((volume[1:].copy(), fa[1:].copy(), ov.copy(), ids.copy(), pr.copy(), prev.copy(), pv.copy(),
+                        p.copy(), band.copy()))
+        runs[name] = out, tracker
+    for a, b in zip(runs["grid"][0], runs["box"][0]):
+        for x, y in zip(a, b):
+            assert x.dtype == y.dtype and np.array_equal(x, y)
+    (pocket,) = runs["box"][1].pockets()
+    assert pocket.pressure > 0 and pocket.volume == pytest.approx(3 * 3 * 0.01)  # rows 7-9 of the cup
