@@ -343,14 +343,15 @@ def test_a_report_of_a_custom_scene_with_air_lists_its_pocket(tmp_path):
 def _cup_grid():
     """A 12 x 14 grid: liquid in rows 0-5 everywhere (F = 1), an inverted cup of wall (columns 4
     and 8 from row 6 to 10, its ceiling row 10) whose inside (columns 5-7, rows 6-9) the liquid
-    seals from below, so its pocket reaches 4 rows above the liquid; and one open cell walled in
-    on all sides at (10, 12), a dry sliver."""
+    seals from below, so its pocket reaches 4 rows above the liquid; and two open cells walled in
+    on all sides, dry slivers: (10, 12), and (6, 11) on the cup's ceiling, within the pocket's band."""
     nx, ny = 12, 14
     vol = np.ones((nx, ny))
     vol[4, 6:11] = vol[8, 6:11] = 0.0
     vol[4:9, 10] = 0.0
     vol[9:12, 11:14] = 0.0
     vol[10, 12] = 1.0
+    vol[5, 11] = vol[7, 11] = vol[6, 12] = 0.0
     au = np.zeros((nx + 1, ny))
     au[1:nx] = (vol[:-1] > 0) & (vol[1:] > 0)
     av = np.zeros((nx, ny + 1))
@@ -367,13 +368,15 @@ def test_the_labelling_box_gives_the_whole_grids_pockets_to_the_bit():
     which every open cell reaches the domain's edge through the rows above (open_air_rows: row 10,
     the cup's ceiling, not row 9, which would cut the pocket: the test fails with it).  The dry sliver is no region
     (dry_cavities).  The regions' volumes (but the atmosphere's, not summed in the box), the
-    pockets, their pressures, the map, p, pv and the band are the same to the bit."""
+    pockets, their pressures, the map, p, pv and the band are the same to the bit; a dry sliver
+    is what the whole grid's labelling made of it, a void of no pocket (map -1, p 0, outside the
+    band)."""
     from wallimpact.vof.kernels import apply_pockets, dry_cavities, label_voids, open_air_rows
     vol, au, av, F = _cup_grid()
     nx, ny = vol.shape
     dry = dry_cavities(vol, au, av, F)
-    assert dry[10, 12] and dry.sum() == 1  # the cup holds no liquid of its own but is not closed by walls alone
-    vol = np.where(dry, 0.0, vol)
+    assert dry[10, 12] and dry[6, 11] and dry.sum() == 2  # the cup's inside is not closed by walls alone
+    vol = np.where(dry, -1.0, vol)
     ok = open_air_rows(vol, au, av)
     assert list(np.nonzero(ok)[0]) == [0, 1, 2, 3, 4, 5] + list(range(10, ny + 1))
     j_box = next(r for r in range(6 + 2 + 1, ny + 1) if ok[r])
@@ -407,3 +410,6 @@ def test_the_labelling_box_gives_the_whole_grids_pockets_to_the_bit():
             assert x.dtype == y.dtype and np.array_equal(x, y)
     (pocket,) = runs["box"][1].pockets()
     assert pocket.pressure > 0 and pocket.volume == pytest.approx(3 * 3 * 0.01)  # rows 7-9 of the cup
+    prev, pv, p, band = runs["box"][0][-1][5:]
+    assert prev[6, 11] == -1 and pv[6, 11] == 0.0 and p[6, 11] == 0.0 and band[6, 11] == 0
+    assert band[6, 10] == 1 and pv[6, 10] == pocket.pressure  # the ceiling's wall cell is in the band

@@ -243,8 +243,8 @@ class VOFSolver:
             self._air_parent = np.zeros(3 * ((nx * (ny + 1)) // 2 + nx + 1) + 2, dtype=np.int64)
             # the box of the last labelling's pocket cells, and the row below which it wrote (all at first)
             self._air_pbox = np.array([0, 0, 0, 0, ny], dtype=np.int64)
-            # the open cells the air model sees: not the dry cavities the walls close off (kernels.dry_cavities)
-            self._air_vol = np.where(K.dry_cavities(g.vol_c, g.au, g.av, self.M), 0.0, g.vol_c)
+            # the open cells the air model sees: the dry cavities the walls close off as -1 (kernels.dry_cavities)
+            self._air_vol = np.where(K.dry_cavities(g.vol_c, g.au, g.av, self.M), -1.0, g.vol_c)
             self._air_open_rows = K.open_air_rows(self._air_vol, g.au, g.av)  # where the labelling may stop
         self.mass0 = float(math.fsum(self.M.ravel()))
         self.escaped_mass = 0.0

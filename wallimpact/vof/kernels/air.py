@@ -17,6 +17,11 @@ from numba import njit
 
 from ...jit import SERIAL
 
+# The label of a dry cavity's cell (kernels.dry_cavities; the air model gets its vol_c as -1): not
+# void and not wall, a void of no pocket that never joins one (p = 0, outside every band), as the
+# whole grid's labelling left the small ones: a region of its own that holds no air.
+DRY = -2
+
 
 @njit(**SERIAL)
 def _find(parent, k):
@@ -144,7 +149,7 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
         for j in range(j0, j1):
             if not (F[i, j] < 0.5 and vol_c[i, j] > 0.0):  # not void: labelled here
                 if held[i, j] == 1 or vol_c[i, j] <= 0.0:
-                    label[i, j] = -1
+                    label[i, j] = DRY if vol_c[i, j] < 0.0 else -1
                     continue
                 c = -1
                 if i > i0 and F[i - 1, j] < 0.5 and vol_c[i - 1, j] > 0.0 and au[i, j] > 0.0:
@@ -180,11 +185,12 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
 @njit(**SERIAL)
 def _label_at(label, vol_c, i, j, i0, i1, j0, j1):
     """A cell's label as the whole grid's labelling gives it: inside the box its own; outside it
-    (no liquid there: label_voids' box is chosen so) 0, the atmosphere, for an open cell and -1
-    for a wall."""
+    (no liquid there: label_voids' box is chosen so) 0, the atmosphere, for an open cell, DRY for a
+    dry cavity's and -1 for a wall."""
     if i0 <= i < i1 and j0 <= j < j1:
         return label[i, j]
-    return 0 if vol_c[i, j] > 0.0 else -1
+    v = vol_c[i, j]
+    return 0 if v > 0.0 else (DRY if v < 0.0 else -1)
 
 
 @njit(**SERIAL)
@@ -222,9 +228,9 @@ def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, vol_c
         for j in range(jw):
             pv[i, j] = 0.0
             in_band[i, j] = 0
-            if not (in_i and j0 <= j < j1):  # the open air, or a wall
-                if vol_c[i, j] > 0.0:
-                    prev[i, j] = 0
+            if not (in_i and j0 <= j < j1):  # the open air, a dry cavity or a wall
+                if vol_c[i, j] != 0.0:
+                    prev[i, j] = 0 if vol_c[i, j] > 0.0 else -1
                     if held[i, j] == 0:
                         p[i, j] = 0.0
                 else:
@@ -233,6 +239,8 @@ def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, vol_c
             c = label[i, j]
             if c < 0:
                 prev[i, j] = -1
+                if c == DRY and held[i, j] == 0:
+                    p[i, j] = 0.0  # a void of no pocket
                 continue
             rid = region_id[c]
             prev[i, j] = rid
@@ -277,7 +285,7 @@ def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, vol_c
         for a in range(a0, a1):
             for b in range(b0, b1):
                 la = label[a, b] if inside else _label_at(label, vol_c, a, b, i0, i1, j0, j1)
-                if la < 0 or la == c:  # the liquid around the pocket, not another region's void
+                if la == -1 or la == c:  # the liquid around the pocket, not another region's void
                     pv[a, b] = pr
                     in_band[a, b] = 1
         if not inside:  # the band may reach above the box
@@ -289,9 +297,10 @@ def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, vol_c
 def dry_cavities(vol_c, au, av, M):
     """The open cells no path of open faces joins to the domain's edge and whose component holds
     no liquid (M = 0 in all of it): the slivers of cut cells the walls close off, and any cavity
-    inside a wall.  No liquid can ever reach them, so they are neither atmosphere nor pocket; the
-    air model treats them as wall (a cavity of more than the smallest pocket's volume would
-    otherwise be sealed as a pocket at the first labelling).  A closed container that holds
+    inside a wall.  No liquid can ever reach them, so they are neither atmosphere nor pocket: the
+    air model gets them with vol_c = -1 and labels them DRY, a void of no pocket (a cavity of more
+    than the smallest pocket's volume would otherwise be sealed as a pocket at the first
+    labelling).  A closed container that holds
     liquid (the piston of the tests) is not one."""
     nx, ny = vol_c.shape
     atm = nx * ny
