@@ -5,9 +5,11 @@ A void cell is an open cell less than half full (F < 1/2); two void cells are co
 open face, so a region is sealed once cells at least half full join the walls around it (the
 interface cells at a contact line do not leak it). A region's volume is the void of its cells plus
 that of the interface cells beside it (not held full, F >= 1/2), each counted once; the pocket's
-pressure acts in both. The labelling visits a box of rows and columns (the solver gives the whole
-grid: a pocket under an overhanging wall reaches beyond the liquid's bounding box); every open
-cell outside the box belongs to the open atmosphere, as does every void cell on the domain's edge.
+pressure acts in both. The labelling visits a box of rows and columns (the solver gives every
+column, from the floor up to the first row above the liquid and the last pockets from which all
+open cells above reach the domain's edge, :func:`open_air_rows`: a pocket under an overhanging wall
+reaches beyond the liquid's bounding box); every open cell outside the box belongs to the open
+atmosphere, as does every void cell on the domain's edge.
 """
 
 from __future__ import annotations
@@ -60,9 +62,10 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
     [i0, i1, j0, j1] the box holding every cell that was a pocket's (apply_pockets); ``parent``
     (int64, size >= 3 (i1 - i0) (j1 - j0) / 2 + 2 (i1 - i0) + 2) is work space; ``label`` [nx, ny]
     receives the region of every void cell of the box and of the interface cells beside a region
-    (0 .. n - 1; -1 for the other cells).  Returns (volume [n]: void volume = sum (1 - F)
-    capacity; atmosphere [n]; from_atm [n]: the volume of cells that were atmosphere; overlap
-    [n, n_slots]: the volume of cells that were each live pocket).  The atmosphere (region 0)
+    (0 .. n - 1; DRY for a dry cavity's cells, vol_c < 0; -1 for the other cells).  Returns
+    (volume [n]: void volume = sum (1 - F) capacity; atmosphere [n]; from_atm [n]: the volume of
+    cells that were atmosphere; overlap [n, n_slots]: the volume of cells that were each live
+    pocket).  The atmosphere (region 0)
     gets only its overlap, from the cells within ``pbox``: its volume and from_atm stay 0 (what
     the pockets' bookkeeping needs of it is which pocket's air it took; summing the open air's
     void would be most of the work on a tall domain)."""
@@ -300,8 +303,7 @@ def dry_cavities(vol_c, au, av, M):
     inside a wall.  No liquid can ever reach them, so they are neither atmosphere nor pocket: the
     air model gets them with vol_c = -1 and labels them DRY, a void of no pocket (a cavity of more
     than the smallest pocket's volume would otherwise be sealed as a pocket at the first
-    labelling).  A closed container that holds
-    liquid (the piston of the tests) is not one."""
+    labelling).  A closed container that holds liquid (the piston of the tests) is not one."""
     nx, ny = vol_c.shape
     atm = nx * ny
     parent = np.arange(nx * ny + 1)
