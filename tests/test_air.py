@@ -26,7 +26,7 @@ def _channel(solver, fluid_box, velocity, walls, probe, c0, h, t_end, p_atm=P_AT
     return {"name": "air", "solver": solver,
             "scene": {"kind": "custom", "gravity": 0.0, "fluid": [{"box": fluid_box, "velocity": velocity}],
                       "walls": walls, "probes": [probe]},
-            "fluid": {"c0": c0}, "sph": {"d0": h}, "vof": {"dx": h},
+            "fluid": {"c0": c0}, "sph": {"d0": h, "wall_slip": "free_slip"}, "vof": {"dx": h},
             "air": {"model": "adiabatic", "p_atm": p_atm, "gamma": GAMMA},
             "run": {"t_end": t_end, "sample_dt": 5e-4}}
 
@@ -88,7 +88,7 @@ def test_a_column_between_two_pockets_oscillates_at_the_mass_spring_frequency(so
     assert np.median(np.abs(wall - p[m])) < 0.01 * amplitude and np.abs(wall - p[m]).max() < 0.05 * amplitude
 
 
-@pytest.mark.parametrize("solver", ["vof"])
+@pytest.mark.parametrize("solver", ["vof", "sph"])
 @pytest.mark.parametrize(("v", "dx", "c0", "rel"), [(2.0, 0.005, 100.0, 0.02), (6.0, 0.01, 100.0, 0.02),
                                                    (6.0, 0.01, 1400.0, 0.05)])
 def test_a_liquid_piston_compresses_a_pocket_to_the_energy_balance(solver, v, dx, c0, rel, tmp_path):
@@ -119,7 +119,7 @@ def test_a_liquid_piston_compresses_a_pocket_to_the_energy_balance(solver, v, dx
     assert np.abs((p + P_ATM) * vol ** GAMMA / (P_ATM * v0 ** GAMMA) - 1).max() < 0.01
 
 
-@pytest.mark.parametrize("solver", ["vof"])
+@pytest.mark.parametrize("solver", ["vof", "sph"])
 def test_a_pocket_vents_when_the_liquid_uncovers_an_opening(solver, tmp_path):
     """A column moving left at 1 m/s in a channel whose top wall stops at x = 0.3 m seals the pocket at
     the closed right end until its right face passes the end of the top wall (t = 0.5 s): then the
@@ -206,32 +206,26 @@ def test_the_tracker_seals_splits_merges_vents_and_forgets_small_regions():
     assert sum(q.v_atm for q in tr.live.values()) == pytest.approx(1.25)  # the air is conserved
 
 
-def test_the_sph_solver_has_no_air_model_yet():
-    cfg = C.resolve({"solver": "sph", "scene": {"angle_deg": 30.0}})
-    assert not C.air_active(cfg.as_dict())
-    with pytest.raises(C.ConfigError, match="air.model: 'adiabatic' is not allowed; expected none or auto with the"):
-        C.resolve({"solver": "sph", "air": {"model": "adiabatic"}})
-
-
 def test_auto_models_air_only_where_a_pocket_can_seal():
     """auto: no air model at alpha <= 0 (the case hash is the one without air, so stored results
     stay valid and the regression tier's alpha = -45 deg cases are unchanged to the bit); at alpha > 0
     and in custom scenes the adiabatic model."""
-    for angle, active in ((-30.0, False), (0.0, False), (30.0, True)):
-        cfg = C.resolve({"solver": "vof", "fidelity": "smoke", "scene": {"angle_deg": angle, "length": 0.5}})
-        assert C.air_active(cfg.as_dict()) is active
-        _, _, solver = build_case(cfg)
-        assert (solver.air is not None) is active
-        none = C.resolve({"solver": "vof", "fidelity": "smoke", "scene": {"angle_deg": angle, "length": 0.5},
-                          "air": {"model": "none"}})
-        assert (cfg.hash() == none.hash()) is (not active)
+    for solver in ("vof", "sph"):
+        for angle, active in ((-30.0, False), (0.0, False), (30.0, True)):
+            cfg = C.resolve({"solver": solver, "fidelity": "smoke", "scene": {"angle_deg": angle, "length": 0.5}})
+            assert C.air_active(cfg.as_dict()) is active
+            _, _, built = build_case(cfg)
+            assert (built.air is not None) is active
+            none = C.resolve({"solver": solver, "fidelity": "smoke", "scene": {"angle_deg": angle, "length": 0.5},
+                              "air": {"model": "none"}})
+            assert (cfg.hash() == none.hash()) is (not active)
 
 
-@pytest.mark.parametrize("solver", ["vof"])
+@pytest.mark.parametrize("solver", ["vof", "sph"])
 def test_the_paper_scene_at_45_degrees_and_6_m_s_with_air(solver, tmp_path):
     """alpha = +45 deg, v0 = 6 m/s, c0 = 120 m/s, 0.02 m, 0.12 s: the pocket seals at first contact,
     holds (its largest gauge pressure below 10 atm), the liquid mass is conserved to 1e-6, F stays in
-    [0, 1], and the run is stable.  (At 0.04 m the 0.05 m wall is thinner than two cells: its cut
+    [0, 1] (VOF; SPH: every particle finite, none through a wall), and the run is stable.  (At 0.04 m the 0.05 m wall is thinner than two cells: its cut
     cells are open on both of its sides, and the pocket leaks through them into the open air.)"""
     cfg = C.resolve({"solver": solver, "fidelity": "fast", "scene": {"angle_deg": 45.0, "v0": 6.0},
                      "run": {"t_end": 0.12, "sample_dt": 1e-3, "snapshot_dt": 0.04, "max_density_error": 0.5}})
@@ -241,8 +235,12 @@ def test_the_paper_scene_at_45_degrees_and_6_m_s_with_air(solver, tmp_path):
     assert abs(s["mass_relative_change"]) < 1e-6
     with h5py.File(s["output"]) as f:
         for snap in f["snapshots"].values():
-            F = snap["F"][:]
-            assert np.isfinite(F).all() and F.min() >= 0.0 and F.max() <= 1.0
+            if solver == "vof":
+                F = snap["F"][:]
+                assert np.isfinite(F).all() and F.min() >= 0.0 and F.max() <= 1.0
+            else:  # every particle's state finite, and none through a wall
+                assert all(np.isfinite(snap[k][:]).all() for k in ("x", "y", "u", "v", "p"))
+        assert f["diagnostics/n_in_walls"][:].max() == 0
 
 
 def test_a_sweep_with_air_reports_its_pockets_and_compares_with_one_without(tmp_path):

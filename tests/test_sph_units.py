@@ -100,7 +100,7 @@ def test_particles_fill_block_and_walls_without_overlap(angle):
     # Hydrostatic initial pressure: p = B expm1(gamma l) = rho0 g (h0 - y).
     b = 1400.0 ** 2 * 1000.0 / 7.0
     np.testing.assert_allclose(b * np.expm1(7 * logr), 1000 * 9.81 * (0.5 - y), rtol=1e-9, atol=1e-9)
-    w = wall_particles(sc.walls, 0.02, 3)
+    w, _ = wall_particles(sc.walls, 0.02, 3)
     assert not sc.in_solid(np.column_stack([x, y])).any()
     band = S.Wall(sc.walls[0].points, max(sc.walls[0].thickness, 3 * 0.02)).solid_polygon()
     assert S.points_in_polygon(band, w, radius=-1e-9).all()

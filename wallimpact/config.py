@@ -152,6 +152,9 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         Field("contact_fill", "float", 0.9, "Wall contact: while a particle's kernel sum is below 1, wall "
               "particles entering its support fill void instead of compressing it (fully so below this "
               "value, a linear ramp up to 1); 0 switches the correction off.", "", 0.0, 0.99),
+        Field("wall_slip", "str", "no_slip", "The walls' velocity condition: no_slip (the dummy particles carry the "
+              "mirrored fluid velocity, -u~: the paper's) or free_slip (only its normal part mirrored: no drag along a "
+              "wall, from the laminar or the artificial viscosity).", choices=("no_slip", "free_slip")),
         Field("max_neighbours", "int", 64, "Neighbour-list width per particle (grown automatically).",
               "", 16, 1024),
     ),
@@ -196,8 +199,7 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
               "off from the open air is an adiabatic pocket, p = p_atm ((V_atm/V)^gamma - 1), applied as the "
               "liquid's free-surface pressure and felt by the wall inside it), or auto (adiabatic in a scene that "
               "can trap air: a custom scene, or the paper's scene at alpha > 0; none at alpha <= 0, where the "
-              "liquid seals nothing, with the VOF solver's semi-implicit or split pressure, and with the SPH solver, "
-              "which has no air model yet).",
+              "liquid seals nothing, and with the VOF solver's semi-implicit or split pressure).",
               choices=("none", "adiabatic", "auto")),
         Field("p_atm", "float", 101325.0, "The atmospheric pressure the air is sealed at.", "Pa", 1.0, 1.0e7),
         Field("gamma", "float", 1.4, "Adiabatic exponent of the air (1: isothermal).", "", 1.0, 2.0),
@@ -237,7 +239,7 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
 
 # Keys added to the schema after results were stored, with the value that reproduces the results
 # of before: at that value a key is left out of a case's hash, so stored results stay valid.
-HASH_NEUTRAL = {("run", "stop_after_contact"): 0.0}
+HASH_NEUTRAL = {("run", "stop_after_contact"): 0.0, ("sph", "wall_slip"): "no_slip"}
 
 # VOF keys that only one time integration of the pressure reads: they are left out of the hash
 # of a case that uses another one (with vof.pressure itself for the explicit step), so results
@@ -344,8 +346,6 @@ def air_active(tree: dict) -> bool:
         return False
     if model == "adiabatic":
         return True
-    if tree.get("solver") == "sph":
-        return False  # the SPH solver has no air model yet (auto means none there)
     if tree.get("solver") == "vof" and tree.get("vof", {}).get("pressure") in ("implicit", "split"):
         return False  # the semi-implicit and split steps have no pockets (auto means none there)
     sc = tree["scene"]
@@ -670,9 +670,6 @@ def _check_cross(m: dict):
                 _fail(f"scene.{key}", scene[key], "an empty list unless scene.kind is custom")
     if m["run"]["sample_dt"] > m["run"]["t_end"]:
         _fail("run.sample_dt", m["run"]["sample_dt"], f"at most run.t_end = {m['run']['t_end']:g} s")
-    if m["air"]["model"] == "adiabatic" and m["solver"] == "sph":
-        _fail("air.model", m["air"]["model"], "none or auto with the SPH solver (its air model is not built yet: "
-              "trapped air is modelled by the VOF solver)")
     if m["air"]["model"] == "adiabatic" and m["solver"] == "vof" and m["vof"]["pressure"] in ("implicit", "split"):
         _fail("air.model", m["air"]["model"], f"none or auto with vof.pressure = {m['vof']['pressure']} (only the "
               "explicit step has air pockets: a pocket's pressure held over the split step's substeps lags its "

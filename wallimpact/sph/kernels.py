@@ -220,14 +220,17 @@ def equation_of_state(x, y, u, v, mass, logr, kind, rho0, b_tait, gamma, rho, p,
 
 
 @njit(**PARALLEL)
-def wall_extrapolation(x, y, u, v, mass, kind, nbr, count, rho, p, h, gx, gy, rho0, b_tait, gamma, pk):
+def wall_extrapolation(x, y, u, v, mass, kind, nbr, count, rho, p, h, gx, gy, rho0, b_tait, gamma, nx, ny, slip, pk):
     """Adami et al. (2012) wall state for each wall particle w from its fluid neighbours f:
 
     p_w = [sum_f p_f W_wf + (g - a_w) . sum_f rho_f (x_w - x_f) W_wf] / sum_f W_wf   (a_w = 0)
-    rho_w from the inverse Tait equation;  u_w = 2 u_wall - u~ = -sum u_f W / sum W  (no slip).
+    rho_w from the inverse Tait equation;  u~ = sum u_f W / sum W and, for a fixed wall,
+    u_w = 2 u_wall - u~ = -u~ (no slip), or u_w = u~ - 2 (u~ . n) n with ``slip`` (free slip: the
+    fluid's tangential velocity mirrored across the wall, n = (nx, ny) the wall particle's surface
+    normal; the normal part is the no-slip one, so that an approach to the wall is resisted alike).
     Wall particles with no fluid neighbour keep p = 0, rho = rho0.  The wall rows of the
-    packed array get (x, y, u_w, v_w, rho_w, p_w, m, 1/rho_w): the velocity there is the
-    no-slip one, which is what the viscous term of their fluid neighbours uses.
+    packed array get (x, y, u_w, v_w, rho_w, p_w, m, 1/rho_w): that velocity is what the viscous
+    and artificial-viscosity terms of their fluid neighbours use.
     """
     n = x.shape[0]
     for i in prange(n):
@@ -257,6 +260,10 @@ def wall_extrapolation(x, y, u, v, mass, kind, nbr, count, rho, p, h, gx, gy, rh
             rw = rho0 * math.exp(math.log1p(pw / b_tait) / gamma)
             uw = -su / sw
             vw = -sv / sw
+            if slip:
+                un = -(uw * nx[i] + vw * ny[i])  # u~ . n
+                uw = -uw - 2.0 * un * nx[i]
+                vw = -vw - 2.0 * un * ny[i]
         p[i] = pw
         rho[i] = rw
         pk[i, PX] = x[i]
@@ -273,7 +280,7 @@ def wall_extrapolation(x, y, u, v, mass, kind, nbr, count, rho, p, h, gx, gy, rh
 # The rate loop is a sum over neighbours: letting LLVM reassociate it (and contract a*b + c
 # into FMAs) lets it vectorise the loop with gathers (jit.PARALLEL_SUMS).
 @njit(**PARALLEL_SUMS)
-def fluid_rates(pk, kind, nbr, count, h, c0, rho0, delta, nu, alpha, gx, gy, fill_lo, ax, ay, dlogr):
+def fluid_rates(pk, kind, nbr, count, h, c0, rho0, delta, nu, alpha, gx, gy, fill_lo, tic, ax, ay, dlogr):
     """Right-hand sides for fluid particles (paper eqs. 3-4), gathered over neighbours.
 
     d l_i/dt  = sum_j V_j u_ij . grad_i W_ij                           (continuity, l = log rho/rho0)
@@ -304,6 +311,10 @@ def fluid_rates(pk, kind, nbr, count, h, c0, rho0, delta, nu, alpha, gx, gy, fil
     touching the wall is unchanged (3880 Pa), the alpha = 0 wall force from 369 to 232 kN/m
     (rho0 c0 v0 h0 = 240 kN/m, the VOF solver 241).  An in-house correction, not from the
     literature; compare Ferrand et al. 2013's kernel-completeness (gamma) treatment of walls.
+
+    Tensile-instability control (``tic[i]`` = 1, set by the trapped-air model for the particles
+    inside the liquid and away from any pocket, sph/air.py; all 0 without it): while p_i < 0 the
+    pressure term takes (p_j - p_i) in place of (p_i + p_j) (Sun et al. 2018, the delta+-SPH).
     """
     n = pk.shape[0]
     eta2 = 0.01 * h * h
@@ -328,6 +339,8 @@ def fluid_rates(pk, kind, nbr, count, h, c0, rho0, delta, nu, alpha, gx, gy, fil
         vi = pk[i, PV]
         rhoi = pk[i, PRHO]
         pi_ = pk[i, PP]
+        if tic[i] == 1 and pi_ < 0.0:
+            pi_ = -pi_  # tensile-instability control: (p_j - p_i) in place of (p_i + p_j)
         iri = pk[i, PIR]
         acc_x = 0.0
         acc_y = 0.0
@@ -458,13 +471,15 @@ def step_limits(kind, u, v, ax, ay, logr, dlogr, threads=1):
 # --- Wall probes ------------------------------------------------------------------------------
 @njit(**PARALLEL)
 def probe_pressure(px, py, x, y, kind, mass, logr, start, xmin, ymin, cell_size, ncx, ncy,
-                   h, gx, gy, rho0, b_tait, gamma, dry_fraction, out):
+                   h, gx, gy, rho0, b_tait, gamma, dry_fraction, pcell, out):
     """Pressure at wall-surface points from the fluid particles around them.
 
     p(x_p) = sum_f V_f W_pf [p_f + rho_f g.(x_p - x_f)] / sum_f V_f W_pf   (Shepard-normalised,
     with the hydrostatic/acceleration extrapolation of Adami et al. 2012 for a fixed wall).
     A point whose kernel-weighted liquid volume sum_f V_f W_pf is below ``dry_fraction``
-    times its value for a wetted flat wall (1/2) reads 0 Pa: it is dry.
+    times its value for a wetted flat wall (1/2) is dry: it reads the void's pressure, that of a
+    trapped pocket with a node cell (``pcell`` per neighbour-grid cell: the pocket's gauge
+    pressure, 0 elsewhere; sph/air.py) within a support of it (the largest in magnitude), else 0.
     """
     support = 2.0 * h
     s2 = support * support
@@ -490,5 +505,14 @@ def probe_pressure(px, py, x, y, kind, mass, logr, start, xmin, ymin, cell_size,
                     w = wendland_w(math.sqrt(r2), h) * mass[j] / rhoj
                     sw += w
                     sp += w * (pj + rhoj * (gx * ddx + gy * ddy))
-        out[k] = sp / sw if sw > 0.5 * dry_fraction else 0.0
+        if sw > 0.5 * dry_fraction:
+            out[k] = sp / sw
+        else:
+            pv = 0.0
+            for jy in range(max(iy - reach, 0), min(iy + reach + 1, ncy)):
+                for jx in range(max(ix - reach, 0), min(ix + reach + 1, ncx)):
+                    q = pcell[jy * ncx + jx]
+                    if abs(q) > abs(pv):
+                        pv = q
+            out[k] = pv
     return out

@@ -25,10 +25,17 @@ from scipy.spatial import cKDTree
 from ..config import Section
 from ..probes import ProbeSet
 from ..scene import Scene, Wall, points_in_polygon
+from . import air as A
 from . import kernels as K
 
 # Rows of the sortable float state.
 X, Y, U, V, LOGR, MASS = range(6)
+# Trapped air (sph/air.py): the void is relabelled every this many steps (the pockets change slowly
+# against the acoustic step; their volume and pressure are measured at every evaluation of the
+# rates); a void region of fewer neighbour-grid cells than this holds no air (a pocket less than 4
+# cells across: smaller than the kernel can resolve).
+AIR_EVERY = 2
+AIR_MIN_CELLS = 16
 
 
 def fluid_particles(scene: Scene, d0: float, rho0: float, c0: float, gamma: float):
@@ -67,20 +74,21 @@ def fluid_particles(scene: Scene, d0: float, rho0: float, c0: float, gamma: floa
     return x, y, u, v, logr, mass
 
 
-def wall_particles(walls: tuple[Wall, ...], d0: float, n_layers: int) -> np.ndarray:
-    """Dummy particles filling the first ``n_layers`` * d0 of every wall's solid band.
+def wall_particles(walls: tuple[Wall, ...], d0: float, n_layers: int) -> tuple[np.ndarray, np.ndarray]:
+    """Dummy particles filling the first ``n_layers`` * d0 of every wall's solid band, and
+    each one's surface normal (out of the solid: that of the segment whose row it is in).
 
     Each straight segment gets ``n_layers`` rows parallel to its surface, at depths
     (k + 1/2) d0, spaced ~d0 along it and extended past its ends; rows are clipped to the
     solid band (made at least n_layers * d0 thick) and, where two segments' rows overlap
     at a corner, points closer than 0.6 d0 to an earlier one are dropped.
     """
-    out = []
+    out, normals = [], []
     for wall in walls:
         band = Wall(wall.points, max(wall.thickness, n_layers * d0))
         poly = band.solid_polygon()
         pts = np.asarray(wall.points, float)
-        cand = []
+        cand, cand_n = [], []
         for a, b in zip(pts[:-1], pts[1:]):
             length = float(np.linalg.norm(b - a))
             d = (b - a) / length
@@ -91,9 +99,10 @@ def wall_particles(walls: tuple[Wall, ...], d0: float, n_layers: int) -> np.ndar
             for k in range(n_layers):
                 depth = (k + 0.5) * d0
                 cand.append(a[None, :] + s[:, None] * d[None, :] + depth * right[None, :])
-        cand = np.vstack(cand)
+                cand_n.append(np.tile(-right, (s.size, 1)))
+        cand, cand_n = np.vstack(cand), np.vstack(cand_n)
         inside = points_in_polygon(poly, cand, radius=-1e-9)
-        cand = cand[inside]
+        cand, cand_n = cand[inside], cand_n[inside]
         # Deduplicate in order: a point survives if no earlier survivor is within 0.6 d0.
         tree = cKDTree(cand)
         alive = np.ones(len(cand), bool)
@@ -101,7 +110,10 @@ def wall_particles(walls: tuple[Wall, ...], d0: float, n_layers: int) -> np.ndar
             if alive[i] and alive[j]:
                 alive[j] = False
         out.append(cand[alive])
-    return np.vstack(out) if out else np.zeros((0, 2))
+        normals.append(cand_n[alive])
+    if not out:
+        return np.zeros((0, 2)), np.zeros((0, 2))
+    return np.vstack(out), np.vstack(normals)
 
 
 class SPHSolver:
@@ -126,7 +138,7 @@ class SPHSolver:
         self.n_layers = int(math.ceil(self.support / self.d0 - 1e-9))
 
         fx, fy, fu, fv, fl, fm = fluid_particles(scene, self.d0, self.rho0, self.c0, self.gamma)
-        wxy = wall_particles(scene.walls, self.d0, self.n_layers)
+        wxy, wn = wall_particles(scene.walls, self.d0, self.n_layers)
         n_f, n_w = fx.size, len(wxy)
         self.n_fluid, self.n_wall = n_f, n_w
         n = n_f + n_w
@@ -139,6 +151,11 @@ class SPHSolver:
         self.state[MASS] = np.concatenate([fm, np.full(n_w, self.rho0 * self.d0 * self.d0)])
         self.kind = np.concatenate([np.full(n_f, K.FLUID), np.full(n_w, K.WALL)]).astype(np.int8)
         self.ids = np.arange(n, dtype=np.int64)
+        self.slip = s.wall_slip == "free_slip"
+        # each wall particle's surface normal (the free-slip condition's; 0 for fluid), by particle id
+        self._normal_by_id = np.zeros((2, n))
+        self._normal_by_id[:, n_f:] = wn.T
+        self.normal = self._normal_by_id.copy()
         self._buffer = np.empty_like(self.state)
         self.total_mass0 = float(fm.sum())
 
@@ -170,6 +187,11 @@ class SPHSolver:
         self._rates_time = None
         self._limits = (0.0, 0.0, 0.0, 0.0)
         self._n_nonfinite = 0
+        self._tic = np.zeros(n, dtype=np.int8)  # tensile-instability control (only with the air model)
+        self._pcell = np.zeros(self.ncx * self.ncy)  # each cell's pocket pressure (what a dry probe reads)
+        self.air = None
+        if air is not None:
+            self._init_air(air)
         self._prepare()
 
     # --- the solver interface --------------------------------------------------------------
@@ -230,7 +252,7 @@ class SPHSolver:
         K.probe_pressure(self.probes.xy[:, 0], self.probes.xy[:, 1], st[X], st[Y], self.kind, st[MASS],
                          st[LOGR], self.start, self.grid_origin[0], self.grid_origin[1], self.cell_size,
                          self.ncx, self.ncy, self.h, self.gx, self.gy, self.rho0, self.b_tait, self.gamma,
-                         self.dry_fraction, self._probe_out)
+                         self.dry_fraction, self._pcell, self._probe_out)
         self.timers["probes"] += time.perf_counter() - t0
         return self._probe_out
 
@@ -272,8 +294,8 @@ class SPHSolver:
                 "p": self.p[fluid].astype(np.float32), "rho": self.rho[fluid].astype(np.float32)}
 
     def air_pockets(self) -> list:
-        """The live air pockets: none (the SPH solver has no air model yet; config.air_active)."""
-        return []
+        """The live pockets (wallimpact.air.Pocket), for the run loop's air record."""
+        return [] if self.air is None else [self.air.live[k] for k in sorted(self.air.live)]
 
     def wall_geometry(self) -> dict[str, np.ndarray]:
         wall = self.kind == K.WALL
@@ -291,6 +313,11 @@ class SPHSolver:
         self.state, self._buffer = self._buffer, self.state
         self.kind = K.permute_int(self.kind, order)
         self.ids = K.permute_int(self.ids, order)
+        if self.slip:
+            self.normal = self._normal_by_id[:, self.ids]
+        if self.air is not None:  # the air model reads the last evaluation's density before the next one
+            self._tic = K.permute_int(self._tic, order)
+            self.rho = self.rho[order]
         st = self.state
         while True:
             mx = K.build_neighbours(st[X], st[Y], self.kind, self.start, ox, oy, self.cell_size, self.ncx,
@@ -300,6 +327,10 @@ class SPHSolver:
             self.width = int(mx * 1.25) + 1
             self.nbr = np.zeros((st.shape[1], self.width), dtype=np.int32)
         self.timers["neighbours"] += time.perf_counter() - t0
+        if self.air is not None and self.n_steps % AIR_EVERY == 0:
+            ta = time.perf_counter()
+            self._update_air()
+            self.timers["air"] += time.perf_counter() - ta
         t1 = time.perf_counter()
         self._rates()
         self.timers["forces"] += time.perf_counter() - t1
@@ -311,6 +342,106 @@ class SPHSolver:
         K.equation_of_state(st[X], st[Y], st[U], st[V], st[MASS], st[LOGR], self.kind, self.rho0, self.b_tait,
                             self.gamma, self.rho, self.p, self.packed)
         K.wall_extrapolation(st[X], st[Y], st[U], st[V], st[MASS], self.kind, self.nbr, self.count, self.rho,
-                             self.p, self.h, self.gx, self.gy, self.rho0, self.b_tait, self.gamma, self.packed)
+                             self.p, self.h, self.gx, self.gy, self.rho0, self.b_tait, self.gamma, self.normal[0],
+                             self.normal[1], self.slip, self.packed)
+        pockets = self.air is not None and self._node_cell.size > 0
+        if pockets:
+            ta = time.perf_counter()
+            self._pocket_state()
+            self.timers["air"] += time.perf_counter() - ta
         K.fluid_rates(self.packed, self.kind, self.nbr, self.count, self.h, self.c0, self.rho0, self.delta,
-                      self.nu, self.alpha, self.gx, self.gy, self.fill_lo, self.ax, self.ay, self.dl)
+                      self.nu, self.alpha, self.gx, self.gy, self.fill_lo, self._tic, self.ax, self.ay, self.dl)
+        if pockets:
+            ta = time.perf_counter()
+            A.ghost_forces(st[X], st[Y], st[MASS], self.rho, self.kind, self.nbr, self.count, self.h, self._pext,
+                           self.ax, self.ay)
+            self.timers["air"] += time.perf_counter() - ta
+
+    # --- trapped air (sph/air.py) ------------------------------------------------------------
+    def _init_air(self, air: Section) -> None:
+        from ..air import PocketTracker
+        self.air = PocketTracker(air.p_atm, air.gamma, min_volume=AIR_MIN_CELLS * self.cell_size ** 2)
+        ncell = self.ncx * self.ncy
+        in_solid = self.scene.in_solid if self.scene.walls else (lambda xy: np.zeros(len(xy), bool))
+        self._open_area, self._open_frac = A.open_cells(in_solid, self.grid_origin, self.cell_size, self.ncx, self.ncy)
+        self._closed = (self._open_frac < 0.5).astype(np.int8)
+        self._air_prev = np.zeros(ncell, dtype=np.int64)
+        self._air_label = np.full(ncell, -1, dtype=np.int64)
+        self._air_parent = np.zeros(3 * (ncell // 2 + self.ncy + 2) + 2, dtype=np.int64)
+        self._pext = np.zeros(self.state.shape[1])
+        self._near = np.zeros(ncell, dtype=np.int8)  # the cells near a pocket (the tensile-instability control's)
+        self._set_pockets(np.zeros(0, np.int64), np.zeros(0, np.int64), [])
+        self.timers["air"] = 0.0
+
+    def _set_pockets(self, node_cell, node_slot, pockets) -> None:
+        """The nodes of the live pockets (cells, each one's slot) and the pockets by slot."""
+        self._node_cell, self._node_slot, self._slot_pockets = node_cell, node_slot, pockets
+        self._slot_v_atm = np.array([p.v_atm for p in pockets], dtype=float)
+        self._slot_pressure = np.array([p.pressure for p in pockets], dtype=float)
+        self._share = np.zeros((node_cell.size, A.NODE_SUB ** 2))
+
+    def _pocket_state(self) -> None:
+        """Each live pocket's volume from the particles as they are now, its adiabatic gauge
+        pressure, and the fluid particles it acts on (sph/air.py)."""
+        st = self.state
+        ox, oy = self.grid_origin
+        A.node_shares(self._node_cell, self._open_area, st[X], st[Y], self.kind, st[MASS], self.rho, self.start, ox, oy,
+                      self.cell_size, self.ncx, self.ncy, self.h, self._share)
+        vol = A.pocket_volumes(self._node_cell, self._node_slot, self._share, self._open_area, len(self._slot_pockets))
+        tr = self.air
+        p = tr.p_atm * ((self._slot_v_atm / np.maximum(vol, 1e-300)) ** tr.gamma - 1.0)
+        self._slot_pressure = p
+        for k, pocket in enumerate(self._slot_pockets):
+            pocket.volume, pocket.pressure = float(vol[k]), float(p[k])
+            pocket.max_pressure = max(pocket.max_pressure, pocket.pressure)
+            pocket.min_volume_seen = min(pocket.min_volume_seen, pocket.volume)
+        A.near_pressure(self._node_cell, self._node_slot, p, self._share, st[X], st[Y], self.kind, self.start, ox, oy,
+                        self.cell_size, self.ncx, self.ncy, self.h, self._pext)
+        self._tic[self._pext != 0.0] = 0  # a particle a pocket acts on is not inside the liquid
+
+    def _update_air(self) -> None:
+        """Label the void on the neighbour grid, measure each region's volume (sph/air.py), update
+        the pockets (wallimpact.air), keep the live ones' nodes, and flag the particles inside the
+        liquid for the tensile-instability control."""
+        tracker = self.air
+        st = self.state
+        slots = sorted(tracker.live)
+        slot_of = np.full(tracker.next_id + 1, -1, dtype=np.int64)
+        for k, pid in enumerate(slots):
+            slot_of[pid] = k
+        n_cells, from_atm, overlap = A.label_void(self.start, self._closed, self.ncx, self.ncy, self._air_prev,
+                                                  slot_of, len(slots), self._air_parent, self._air_label)
+        n = len(n_cells)
+        if n > 1 or slots:
+            keep = np.ones(n, dtype=np.bool_)
+            keep[0] = False  # the atmosphere
+            cells, regions = A.pocket_nodes(self._air_label, keep, self._open_frac, self.ncx, self.ncy, A.RINGS)
+            ox, oy = self.grid_origin
+            share = A.node_shares(cells, self._open_area, st[X], st[Y], self.kind, st[MASS], self.rho, self.start, ox, oy,
+                                  self.cell_size, self.ncx, self.ncy, self.h, np.zeros((cells.size, A.NODE_SUB ** 2)))
+            vol = A.pocket_volumes(cells, regions, share, self._open_area, n)
+            area = self.cell_size ** 2
+            vol[0] = n_cells[0] * area
+            # the shares that were atmosphere or a pocket, in the colour's measure of each region
+            scale = vol / np.maximum(n_cells * area, 1e-300)
+            atmosphere = np.zeros(n, dtype=np.bool_)
+            atmosphere[0] = True
+            ids, _ = tracker.update(self.time, vol, atmosphere, from_atm * area * scale,
+                                    overlap[:, :len(slots)] * area * scale[:, None], slots)
+            live = [int(r) for r in np.nonzero(ids > 0)[0]]
+            slot_of_region = np.full(n, -1, dtype=np.int64)
+            for k, r in enumerate(live):
+                slot_of_region[r] = k
+            sel = slot_of_region[regions] >= 0
+            self._set_pockets(cells[sel], slot_of_region[regions[sel]], [tracker.live[int(ids[r])] for r in live])
+        else:
+            ids = np.zeros(n, dtype=np.int64)
+            self._set_pockets(np.zeros(0, np.int64), np.zeros(0, np.int64), [])
+        A.cell_map(self._air_label, ids, self._air_prev, self._pcell, self._node_cell, self._node_slot,
+                   self._slot_pressure)
+        if self._node_cell.size:
+            A.near_cells(self._node_cell, self.ncx, self.ncy, A.TIC_RINGS, self._near)
+            A.tension_flags(st[X], st[Y], st[MASS], self.rho, self.kind, self.nbr, self.count, self.h, self._near,
+                            self.grid_origin[0], self.grid_origin[1], self.cell_size, self.ncx, self._tic)
+        else:
+            self._tic[:] = 0
