@@ -225,8 +225,9 @@ def test_auto_models_air_only_where_a_pocket_can_seal():
 def test_the_paper_scene_at_45_degrees_and_6_m_s_with_air(solver, tmp_path):
     """alpha = +45 deg, v0 = 6 m/s, c0 = 120 m/s, 0.02 m, 0.12 s: the pocket seals at first contact,
     holds (its largest gauge pressure below 10 atm), the liquid mass is conserved to 1e-6, F stays in
-    [0, 1] (VOF; SPH: every particle finite, none through a wall), and the run is stable.  (At 0.04 m the 0.05 m wall is thinner than two cells: its cut
-    cells are open on both of its sides, and the pocket leaks through them into the open air.)"""
+    [0, 1] (VOF; SPH: every particle finite, none through a wall), and the run is stable.  (At 0.04 m
+    the 0.05 m wall is thinner than two cells: its cut cells are open on both of its sides, and the
+    pocket leaks through them into the open air.)"""
     cfg = C.resolve({"solver": solver, "fidelity": "fast", "scene": {"angle_deg": 45.0, "v0": 6.0},
                      "run": {"t_end": 0.12, "sample_dt": 1e-3, "snapshot_dt": 0.04, "max_density_error": 0.5}})
     s = run_case(cfg, out_dir=tmp_path, progress=False)

@@ -417,8 +417,9 @@ class SPHSolver:
             keep[0] = False  # the atmosphere
             cells, regions = A.pocket_nodes(self._air_label, keep, self._open_frac, self.ncx, self.ncy, A.RINGS)
             ox, oy = self.grid_origin
-            share = A.node_shares(cells, self._open_area, st[X], st[Y], self.kind, st[MASS], self.rho, self.start, ox, oy,
-                                  self.cell_size, self.ncx, self.ncy, self.h, np.zeros((cells.size, A.NODE_SUB ** 2)))
+            share = np.zeros((cells.size, A.NODE_SUB ** 2))
+            A.node_shares(cells, self._open_area, st[X], st[Y], self.kind, st[MASS], self.rho, self.start, ox, oy,
+                          self.cell_size, self.ncx, self.ncy, self.h, share)
             vol = A.pocket_volumes(cells, regions, share, self._open_area, n)
             area = self.cell_size ** 2
             vol[0] = n_cells[0] * area
