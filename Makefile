@@ -85,6 +85,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_vof.py --whole
 	$(BIN)/python bench/bench_air.py
 	$(BIN)/python bench/bench_air.py --v0 6 --repeats 2
+	$(BIN)/python bench/bench_air.py --solver sph --repeats 2
 
 ## Regenerate configs/default.yaml and the README's config reference from the schema.
 docs: $(STAMP)

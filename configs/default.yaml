@@ -61,6 +61,8 @@ sph:
   cfl: 0.25
   # Wall contact: while a particle's kernel sum is below 1, wall particles entering its support fill void instead of compressing it (fully so below this value, a linear ramp up to 1); 0 switches the correction off. Allowed: a number in [0, 0.99].
   contact_fill: 0.9
+  # The walls' velocity condition: no_slip (the dummy particles carry the mirrored fluid velocity, -u~: the paper's) or free_slip (only its normal part mirrored: no drag along a wall, from the laminar or the artificial viscosity). Allowed: one of no_slip, free_slip.
+  wall_slip: no_slip
   # Neighbour-list width per particle (grown automatically). Allowed: an integer in [16, 1024].
   max_neighbours: 64
 
@@ -87,7 +89,7 @@ vof:
   tension: 100000.0
 
 air:
-  # Trapped air: none (every void at p = 0), adiabatic (a void the liquid seals off from the open air is an adiabatic pocket, p = p_atm ((V_atm/V)^gamma - 1), applied as the liquid's free-surface pressure and felt by the wall inside it), or auto (adiabatic in a scene that can trap air: a custom scene, or the paper's scene at alpha > 0; none at alpha <= 0, where the liquid seals nothing, with the VOF solver's semi-implicit or split pressure, and with the SPH solver, which has no air model yet). Allowed: one of none, adiabatic, auto.
+  # Trapped air: none (every void at p = 0), adiabatic (a void the liquid seals off from the open air is an adiabatic pocket, p = p_atm ((V_atm/V)^gamma - 1), applied as the liquid's free-surface pressure and felt by the wall inside it), or auto (adiabatic in a scene that can trap air: a custom scene, or the paper's scene at alpha > 0; none at alpha <= 0, where the liquid seals nothing, and with the VOF solver's semi-implicit or split pressure). Allowed: one of none, adiabatic, auto.
   model: auto
   # The atmospheric pressure the air is sealed at. [Pa] Allowed: a number in [1, 1e+07].
   p_atm: 101325.0
