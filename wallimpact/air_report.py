@@ -59,31 +59,38 @@ def air_table(root: str | Path, case_names) -> tuple[pd.DataFrame, dict]:
 
 
 def air_figure(table: pd.DataFrame, series: dict, path: Path) -> Path | None:
-    """The first pocket's gauge pressure against the time since contact, per v0 and angle."""
+    """The first pocket's gauge pressure against the time since contact: one panel per solver
+    (rows) and v0 (columns), one line per wall angle; the panels of one v0 share their axes."""
     if table.empty or not series:
         return None
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     v0s = sorted(table.v0.dropna().unique()) or [np.nan]
-    fig, axes = plt.subplots(1, len(v0s), figsize=(4.2 * len(v0s), 3.6), squeeze=False, sharey=False)
+    solvers = sorted(table.solver.dropna().unique()) or [None]
+    fig, axes = plt.subplots(len(solvers), len(v0s), figsize=(4.2 * len(v0s), 3.0 * len(solvers) + 0.6),
+                             squeeze=False, sharex="col", sharey="col")
     cmap = plt.get_cmap("viridis")
     angles = sorted(table.angle_deg.dropna().unique())
-    for ax, v0 in zip(axes[0], v0s):
-        rows = table[table.v0 == v0] if np.isfinite(v0) else table
-        for _, r in rows.sort_values("angle_deg").iterrows():
-            if r.case not in series:
-                continue
-            t, p = series[r.case]
-            if np.isfinite(r.angle_deg):  # the paper's scene: one colour per wall angle
-                colour, label = cmap(angles.index(r.angle_deg) / max(len(angles) - 1, 1)), f"{r.angle_deg:+g}°"
-            else:  # a custom scene
-                colour, label = "0.3", r.case
-            ax.plot(t * 1e3, p / 1e3, color=colour, lw=1.0, label=label)
-        ax.axhline(0.0, color="0.6", lw=0.5)
-        ax.set_title(f"v0 = {v0:g} m/s" if np.isfinite(v0) else "custom scene")
-        ax.set_xlabel("time since first contact [ms]")
-    axes[0][0].set_ylabel("pocket gauge pressure [kPa]")
+    for i, solver in enumerate(solvers):
+        for ax, v0 in zip(axes[i], v0s):
+            rows = table if solver is None else table[table.solver == solver]
+            rows = rows[rows.v0 == v0] if np.isfinite(v0) else rows
+            for _, r in rows.sort_values("angle_deg").iterrows():
+                if r.case not in series:
+                    continue
+                t, p = series[r.case]
+                if np.isfinite(r.angle_deg):  # the paper's scene: one colour per wall angle
+                    colour, label = cmap(angles.index(r.angle_deg) / max(len(angles) - 1, 1)), f"{r.angle_deg:+g}°"
+                else:  # a custom scene
+                    colour, label = "0.3", r.case
+                ax.plot(t * 1e3, p / 1e3, color=colour, lw=1.0, label=label)
+            ax.axhline(0.0, color="0.6", lw=0.5)
+            where = f"v0 = {v0:g} m/s" if np.isfinite(v0) else "custom scene"
+            ax.set_title(where if solver is None else f"{str(solver).upper()}, {where}", fontsize=9)
+            if i == len(solvers) - 1:
+                ax.set_xlabel("time since first contact [ms]")
+        axes[i][0].set_ylabel("pocket gauge pressure [kPa]")
     axes[0][-1].legend(fontsize=7, ncol=2, title="wall angle", title_fontsize=7)
     fig.suptitle("The pocket the block seals under the overhang (adiabatic air)", fontsize=10)
     fig.tight_layout()

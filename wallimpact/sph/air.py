@@ -201,25 +201,48 @@ def pocket_nodes(label, keep, open_frac, ncx, ncy, rings):
     """The nodes of the regions with ``keep[r]``: their void cells, and every other cell within
     ``rings`` cells of one in x and y that has an open part and is not another region's void:
     (cell [m], region [m]), sorted by region and cell.  A cell near two kept regions is a node of
-    each."""
+    each.  (The kept regions' cells in cell order by a counting sort, then each region's nodes
+    stamped once and sorted.)"""
     ncell = ncx * ncy
-    keys = []
+    n_reg = keep.shape[0]
+    off = np.zeros(n_reg + 1, dtype=np.int64)
     for c in range(ncell):
         r = label[c]
-        if r < 0 or not keep[r]:
+        if r >= 0 and keep[r]:
+            off[r + 1] += 1
+    for r in range(n_reg):
+        off[r + 1] += off[r]
+    cells_of = np.empty(off[n_reg], dtype=np.int64)
+    fill = off[:n_reg].copy()
+    for c in range(ncell):
+        r = label[c]
+        if r >= 0 and keep[r]:
+            cells_of[fill[r]] = c
+            fill[r] += 1
+    side = 2 * rings + 1
+    cells = np.empty(off[n_reg] * side * side, dtype=np.int64)
+    regions = np.empty(cells.shape[0], dtype=np.int64)
+    stamp = np.full(ncell, -1, dtype=np.int64)
+    n = 0
+    for r in range(n_reg):
+        if not keep[r]:
             continue
-        ix = c % ncx
-        iy = c // ncx
-        for jy in range(max(iy - rings, 0), min(iy + rings + 1, ncy)):
-            for jx in range(max(ix - rings, 0), min(ix + rings + 1, ncx)):
-                d = jy * ncx + jx
-                if open_frac[d] <= 0.0 or (label[d] >= 0 and label[d] != r):
-                    continue
-                keys.append(r * ncell + d)
-    if len(keys) == 0:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    u = np.unique(np.array(keys, dtype=np.int64))
-    return u % ncell, u // ncell
+        first = n
+        for m in range(off[r], off[r + 1]):
+            c = cells_of[m]
+            ix = c % ncx
+            iy = c // ncx
+            for jy in range(max(iy - rings, 0), min(iy + rings + 1, ncy)):
+                for jx in range(max(ix - rings, 0), min(ix + rings + 1, ncx)):
+                    d = jy * ncx + jx
+                    if open_frac[d] <= 0.0 or (label[d] >= 0 and label[d] != r) or stamp[d] == r:
+                        continue
+                    stamp[d] = r
+                    cells[n] = d
+                    n += 1
+        cells[first:n] = np.sort(cells[first:n])
+        regions[first:n] = r
+    return cells[:n].copy(), regions[:n].copy()
 
 
 @njit(**SERIAL)
@@ -233,34 +256,56 @@ def _sample_xy(c, k, ncx, xmin, ymin, cs):
 def node_shares(node_cell, area, x, y, kind, mass, rho, start, xmin, ymin, cs, ncx, ncy, h, share):
     """The liquid share of the kernel's open part, c_f / (1 - c_w), at the centres of each node's
     sub-cells with an open part (``share`` [m, NODE_SUB^2]; 1 where ``area`` is 0: no void there),
-    from the particles of the 5 x 5 cells around the node."""
+    from the particles of the 5 x 5 cells around the node (visited once for all its sub-cells)."""
     s2 = 4.0 * h * h
     ns = NODE_SUB * NODE_SUB
     for k in prange(node_cell.shape[0]):
         c = node_cell[k]
         ix = c % ncx
         iy = c // ncx
+        qx = np.empty(ns)
+        qy = np.empty(ns)
+        cf = np.zeros(ns)
+        cw = np.zeros(ns)
+        live = 0
         for q in range(ns):
-            if area[c, q] <= 0.0:
-                share[k, q] = 1.0
-                continue
-            qx, qy = _sample_xy(c, q, ncx, xmin, ymin, cs)
-            cf = 0.0
-            cw = 0.0
+            sx, sy = _sample_xy(c, q, ncx, xmin, ymin, cs)
+            qx[q] = sx
+            qy[q] = sy
+            if area[c, q] > 0.0:
+                live += 1
+        # a particle this far from the cell's centre is out of every sub-cell centre's support
+        # (they lie within 0.354 cs of it; the margin is far above round-off)
+        cx = xmin + (ix + 0.5) * cs
+        cy = ymin + (iy + 0.5) * cs
+        far2 = (2.0 * h + 0.375 * cs) ** 2
+        if live > 0:
             for jy in range(max(iy - 2, 0), min(iy + 3, ncy)):
                 for jx in range(max(ix - 2, 0), min(ix + 3, ncx)):
                     d = jy * ncx + jx
                     for j in range(start[d], start[d + 1]):
-                        dx = qx - x[j]
-                        dy = qy - y[j]
-                        r2 = dx * dx + dy * dy
-                        if r2 < s2:
-                            w = mass[j] / rho[j] * wendland_w(math.sqrt(r2), h)
-                            if kind[j] == FLUID:
-                                cf += w
-                            elif kind[j] == WALL:
-                                cw += w
-            share[k, q] = cf / max(1.0 - cw, 0.25)
+                        kj = kind[j]
+                        if kj != FLUID and kj != WALL:
+                            continue
+                        xj = x[j]
+                        yj = y[j]
+                        if (xj - cx) ** 2 + (yj - cy) ** 2 >= far2:
+                            continue
+                        vj = mass[j] / rho[j]
+                        for q in range(ns):
+                            if area[c, q] <= 0.0:
+                                continue
+                            dx = qx[q] - xj
+                            dy = qy[q] - yj
+                            r2 = dx * dx + dy * dy
+                            if r2 < s2:
+                                w = vj * wendland_w(math.sqrt(r2), h)
+                                if kj == FLUID:
+                                    cf[q] += w
+                                else:
+                                    cw[q] += w
+        for q in range(ns):
+            share[k, q] = cf[q] / max(1.0 - cw[q], 0.25) if area[c, q] > 0.0 else 1.0
     return share
 
 
@@ -283,27 +328,37 @@ def near_pressure(node_cell, node_slot, pressure, share, x, y, kind, start, xmin
     support of fluid particle j (the largest in magnitude, should two be near), else 0."""
     pext[:] = 0.0
     s2 = 4.0 * h * h
+    ns = share.shape[1]
+    qx = np.empty(ns)
+    qy = np.empty(ns)
     for k in range(node_cell.shape[0]):
         P = pressure[node_slot[k]]
         if P == 0.0:
             continue
         c = node_cell[k]
+        nq = 0
+        for q in range(ns):
+            if share[k, q] < VOID_SIDE:
+                sx, sy = _sample_xy(c, q, ncx, xmin, ymin, cs)
+                qx[nq] = sx
+                qy[nq] = sy
+                nq += 1
+        if nq == 0:
+            continue
         ix = c % ncx
         iy = c // ncx
-        for q in range(share.shape[1]):
-            if share[k, q] >= VOID_SIDE:
-                continue
-            qx, qy = _sample_xy(c, q, ncx, xmin, ymin, cs)
-            for jy in range(max(iy - 2, 0), min(iy + 3, ncy)):
-                for jx in range(max(ix - 2, 0), min(ix + 3, ncx)):
-                    d = jy * ncx + jx
-                    for j in range(start[d], start[d + 1]):
-                        if kind[j] != FLUID:
-                            continue
-                        dx = x[j] - qx
-                        dy = y[j] - qy
-                        if dx * dx + dy * dy < s2 and abs(P) > abs(pext[j]):
+        for jy in range(max(iy - 2, 0), min(iy + 3, ncy)):
+            for jx in range(max(ix - 2, 0), min(ix + 3, ncx)):
+                d = jy * ncx + jx
+                for j in range(start[d], start[d + 1]):
+                    if kind[j] != FLUID or abs(P) <= abs(pext[j]):
+                        continue
+                    for q in range(nq):
+                        dx = x[j] - qx[q]
+                        dy = y[j] - qy[q]
+                        if dx * dx + dy * dy < s2:
                             pext[j] = P
+                            break
     return pext
 
 
