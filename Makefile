@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run table1 table1-air table1-vof-paper table1-vof-split vof-cfl-spread table1-paper study impact-study air-study figures docs test test-slow bench lint clean
+.PHONY: install run table1 table1-air table1-with-air table1-vof-paper table1-vof-split vof-cfl-spread table1-paper study impact-study air-study figures docs test test-slow bench lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -22,12 +22,23 @@ run: $(STAMP)
 ## The main job: the paper's 114 cases (Table 1, Figure 7) at the default resolution (about 45 min
 ## on 2 cores; Figure 7's error bars: the GCI of the impact-stage study, results/impact_stage).
 GCI := results/impact_stage/gci.csv
+## With trapped air: the error bars of each solver's cases from its own air study (make air-study).
+AIR_GCI := --uncertainty results/air_study/gci.csv --uncertainty results/air_study_sph/gci.csv \
+	--uncertainty results/air_study_sph_fine/gci.csv
 table1: $(STAMP)
 	$(BIN)/wallimpact sweep configs/table1.yaml --out results --uncertainty $(GCI)
 
-## The alpha > 0 half of Table 1 with trapped air (VOF; about 5 min): results/table1_air/.
+## The alpha > 0 half of Table 1 with trapped air, both solvers (54 cases): results/table1_air/.
 table1-air: $(STAMP)
-	$(BIN)/wallimpact sweep configs/table1_air.yaml --out results --uncertainty $(GCI) --uncertainty results/air_study/gci.csv
+	$(BIN)/wallimpact sweep configs/table1_air.yaml --out results --uncertainty $(GCI) $(AIR_GCI)
+
+## Table 1 with trapped air at alpha > 0 (after make table1 and make table1-air): the report of a folder
+## that links make table1's alpha <= 0 cases and make table1-air's cases, both solvers: results/table1_with_air/.
+table1-with-air: $(STAMP)
+	rm -rf results/table1_with_air/cases && mkdir -p results/table1_with_air/cases
+	ln -s "$(CURDIR)"/results/table1/cases/*_a-*.h5 "$(CURDIR)"/results/table1/cases/*_a+0.h5 results/table1_with_air/cases/
+	ln -s "$(CURDIR)"/results/table1_air/cases/*.h5 results/table1_with_air/cases/
+	$(BIN)/wallimpact report results/table1_with_air --uncertainty $(GCI) $(AIR_GCI)
 
 ## The VOF half of Table 1 at the paper's Flow3D settings, dx 0.01 m, c0 1400 m/s (about an hour on 2 cores):
 ## results/table1_vof_paper/.
@@ -60,9 +71,12 @@ study: $(STAMP)
 impact-study: $(STAMP)
 	$(BIN)/wallimpact study configs/impact_stage.yaml --out results
 
-## The same with trapped air at alpha > 0 (VOF): results/air_study/.
+## The same with trapped air at alpha > 0: results/air_study/ (VOF, about 20 min), results/air_study_sph/
+## (SPH, about 6 min) and results/air_study_sph_fine/ (SPH at 2 m/s one level finer, about 40 min).
 air-study: $(STAMP)
 	$(BIN)/wallimpact study configs/air_study.yaml --out results
+	$(BIN)/wallimpact study configs/air_study_sph.yaml --out results
+	$(BIN)/wallimpact study configs/air_study_sph_fine.yaml --out results
 
 ## The paper's Figures 5 and 6: pressure fields of both solvers at v0 = 2 m/s, alpha = +-45 deg.
 FRAME_TIMES ?= 0.02,0.05,0.1,0.2

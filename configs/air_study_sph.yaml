@@ -2,7 +2,7 @@
 # (wallimpact study configs/air_study_sph.yaml; docs/trapped-air.md.)  air.model: adiabatic at
 # alpha = +25, +35, +45 deg and v0 = 2 and 6 m/s, the scenes of configs/air_study.yaml (the VOF's),
 # on the particle-spacing ladder of configs/impact_stage.yaml (0.04 / 0.02 / 0.01 m), so that the
-# GCI at 0.01 m compares with the SPH's without air there.  About 20 min on 2 cores.
+# GCI at 0.01 m compares with the SPH's without air there.  About 6 min on 2 cores.
 name: air_study_sph
 solver: sph
 fidelity: fast

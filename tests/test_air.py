@@ -39,7 +39,7 @@ def _records(path):
                 f["wall/time"][:], f["wall/pressure_mean"][:])
 
 
-@pytest.mark.parametrize("solver", ["vof"])
+@pytest.mark.parametrize("solver", ["vof", "sph"])
 def test_a_column_between_two_pockets_oscillates_at_the_mass_spring_frequency(solver, tmp_path):
     """A liquid column L = 0.5 m long, 0.1 m high, between two sealed pockets of l = 0.2 m each in a
     closed channel (no gravity), starting at 0.5 m/s: the pockets are two adiabatic springs,
@@ -49,7 +49,11 @@ def test_a_column_between_two_pockets_oscillates_at_the_mass_spring_frequency(so
     twice; that time is within 3% of the period (later the interface the air accelerates is
     Rayleigh-Taylor unstable, and the signal roughens; measured 0.117 s); the swing is the one the
     column's kinetic energy buys; each pocket keeps its air
-    (p V^gamma = p_atm V0^gamma within 1%); the end wall reads the pocket's pressure."""
+    (p V^gamma = p_atm V0^gamma within 1%); the end wall reads the pocket's pressure.
+    The SPH is held to the period (measured 0.116 s) and the
+    invariant; its swing is not within 5% (+7739 / -3847 Pa: the liquid next to the expanding
+    pocket is in tension; docs/trapped-air.md, Limits), so neither the swing nor the wall's reading
+    of it is asserted for it."""
     L, l1, l2, H = 0.5, 0.2, 0.2, 0.1
     loop = [[-l1, H], [-l1, 0.0], [L + l2, 0.0], [L + l2, H], [-l1, H]]
     tree = _channel(solver, [0.0, 0.0, L, H], [0.5, 0.0], [loop], [[L + l2, 0.0], [L + l2, H]], c0=100.0, h=0.005,
@@ -66,6 +70,12 @@ def test_a_column_between_two_pockets_oscillates_at_the_mass_spring_frequency(so
     period = crossings[1] if len(crossings) > 1 else np.nan
     omega = np.sqrt(GAMMA * P_ATM / (1000.0 * L) * (1 / l1 + 1 / l2))
     assert period == pytest.approx(2 * np.pi / omega, rel=0.03), crossings
+    for k in (1, 2):
+        sel = pid == k
+        invariant = (p[sel] + P_ATM) * vol[sel] ** GAMMA / (P_ATM * (H * l1) ** GAMMA)
+        assert np.abs(invariant - 1).max() < 0.01
+    if solver == "sph":
+        return
     # the swing: the column stops when its kinetic energy is in the two springs (the adiabats, not
     # their linearisation): the right pocket's first maximum and minimum within 5% (measured 7273 Pa
     # against 7048, -6285 against -6298: the column's own acoustic ringing, period 2 L / c0 = 10 ms,
@@ -76,10 +86,6 @@ def test_a_column_between_two_pockets_oscillates_at_the_mass_spring_frequency(so
     first = t[m] < period
     assert p[m][first].max() == pytest.approx(P_ATM * ((l2 / (l2 - x)) ** GAMMA - 1), rel=0.05)
     assert p[m][first].min() == pytest.approx(P_ATM * ((l2 / (l2 + x)) ** GAMMA - 1), rel=0.05)
-    for k in (1, 2):
-        sel = pid == k
-        invariant = (p[sel] + P_ATM) * vol[sel] ** GAMMA / (P_ATM * (H * l1) ** GAMMA)
-        assert np.abs(invariant - 1).max() < 0.01
     # the end wall (the probe) is dry inside the right pocket: it reads the pocket's pressure (its
     # interval mean against the pocket's value at the interval's start: the median within 1% of the
     # amplitude, the worst within 5%, where the pressure changes fastest)
@@ -101,7 +107,9 @@ def test_a_liquid_piston_compresses_a_pocket_to_the_energy_balance(solver, v, dx
     at 0.01 m, 0.991 at 0.005 m; c0 = 100 m/s keeps the column rigid on the pocket's time scale).
     At the paper's c0 = 1400 m/s within 5% (measured 1.019 at 6 m/s, 1.04 at 2 and 4 m/s: the
     acoustic ringing of the column's front is larger against the pocket's pressure).  p V^gamma =
-    p_atm V0^gamma within 1% throughout."""
+    p_atm V0^gamma within 1% throughout.  SPH (free-slip walls): 1.004 at 2 m/s, 0.987 at 6 m/s,
+    1.017 at c0 = 1400 m/s; its pocket's volume at sealing, measured from the particles, is within
+    0.2% of the geometric V0, and p V^gamma within 0.3% of p_atm V0^gamma."""
     L, l, H = 0.3, 0.2, 0.1
     walls = [[[-0.6, 0.0], [L + l, 0.0], [L + l, H], [-0.6, H]]]  # open at x = -0.6, closed at x = L + l
     tree = _channel(solver, [0.0, 0.0, L, H], [v, 0.0], walls, [[L + l, 0.0], [L + l, H]], c0=c0, h=dx,
@@ -126,7 +134,7 @@ def test_a_pocket_vents_when_the_liquid_uncovers_an_opening(solver, tmp_path):
     pocket vents and the end wall's pressure returns to 0.  (p_atm = 100 Pa, so that the pocket's
     suction does not stop the column.  After the vent, films of liquid the column leaves at the top
     wall's end seal small regions for a few milliseconds at a time: their gauge pressure stays below
-    10% of that p_atm.)"""
+    10% of that p_atm.)  Measured: VOF within 0.03 s, SPH 0.477 s."""
     H = 0.1
     walls = [[[-0.8, 0.0], [1.0, 0.0], [1.0, H], [0.3, H]]]  # floor, closed right end, a top wall over x > 0.3
     tree = _channel(solver, [0.3, 0.0, 0.8, H], [-1.0, 0.0], walls, [[1.0, 0.0], [1.0, H]], c0=50.0, h=0.01,
