@@ -51,6 +51,8 @@ import numpy as np
 from numba import njit, prange
 
 from ..jit import PARALLEL, SERIAL
+from ..union_find import find as _find
+from ..union_find import join as _join
 from .kernels import FLUID, WALL, wendland_w, wendland_wf
 
 RINGS = 2  # open cells within this many cells of a pocket's void cells are its nodes too
@@ -90,29 +92,6 @@ def open_cells(in_solid, origin, cell_size: float, ncx: int, ncy: int):
     # [ny, nx] sub-cells -> [cell, sub-cell q = b S + a]
     area = frac.reshape(ncy, S, ncx, S).transpose(0, 2, 1, 3).reshape(ncx * ncy, S * S) * ds * ds
     return area, area.sum(axis=1) / (cell_size * cell_size)
-
-
-@njit(**SERIAL)
-def _find(parent, k):
-    root = k
-    while parent[root] != root:
-        root = parent[root]
-    while parent[k] != root:  # path compression
-        nxt = parent[k]
-        parent[k] = root
-        k = nxt
-    return root
-
-
-@njit(**SERIAL)
-def _join(parent, a, b):
-    ra = _find(parent, a)
-    rb = _find(parent, b)
-    if ra != rb:
-        if ra < rb:
-            parent[rb] = ra
-        else:
-            parent[ra] = rb
 
 
 @njit(**SERIAL)

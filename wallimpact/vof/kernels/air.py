@@ -18,34 +18,13 @@ import numpy as np
 from numba import njit
 
 from ...jit import SERIAL
+from ...union_find import find as _find
+from ...union_find import join as _join
 
 # The label of a dry cavity's cell (kernels.dry_cavities; the air model gets its vol_c as -1): not
 # void and not wall, a void of no pocket that never joins one (p = 0, outside every band), as the
 # whole grid's labelling left the small ones: a region of its own that holds no air.
 DRY = -2
-
-
-@njit(**SERIAL)
-def _find(parent, k):
-    root = k
-    while parent[root] != root:
-        root = parent[root]
-    while parent[k] != root:  # path compression
-        nxt = parent[k]
-        parent[k] = root
-        k = nxt
-    return root
-
-
-@njit(**SERIAL)
-def _join(parent, a, b):
-    ra = _find(parent, a)
-    rb = _find(parent, b)
-    if ra != rb:
-        if ra < rb:
-            parent[rb] = ra
-        else:
-            parent[ra] = rb
 
 
 @njit(**SERIAL)
