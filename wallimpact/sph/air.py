@@ -238,6 +238,9 @@ def node_shares(node_cell, area, x, y, kind, mass, rho, start, xmin, ymin, cs, n
     from the particles of the 5 x 5 cells around the node (visited once for all its sub-cells)."""
     s2 = 4.0 * h * h
     ns = NODE_SUB * NODE_SUB
+    # a particle farther than this from a cell's centre is out of every sub-cell centre's support
+    # (they lie within 0.354 cs of it; the margin is far above round-off)
+    far2 = (2.0 * h + 0.375 * cs) ** 2
     for k in prange(node_cell.shape[0]):
         c = node_cell[k]
         ix = c % ncx
@@ -253,11 +256,8 @@ def node_shares(node_cell, area, x, y, kind, mass, rho, start, xmin, ymin, cs, n
             qy[q] = sy
             if area[c, q] > 0.0:
                 live += 1
-        # a particle this far from the cell's centre is out of every sub-cell centre's support
-        # (they lie within 0.354 cs of it; the margin is far above round-off)
         cx = xmin + (ix + 0.5) * cs
         cy = ymin + (iy + 0.5) * cs
-        far2 = (2.0 * h + 0.375 * cs) ** 2
         if live > 0:
             for jy in range(max(iy - 2, 0), min(iy + 3, ncy)):
                 for jx in range(max(ix - 2, 0), min(ix + 3, ncx)):
