@@ -20,7 +20,8 @@ VOF solver).
   cell by a wall (its whole open area is void) and 1 in a wetted one.  (The colour of fluid and
   wall particles together, 1 - c_f - c_w, loses the wall colour's overhang into the void: a band
   of ~0.4 d0 along every wall, 12% of the air tests' pocket at d0 = 0.01 m.)  The volume is a
-  smooth function of the particles' positions, measured anew at every evaluation of the rates.
+  smooth function of the particles' positions, measured anew at the start of every step (and held
+  through the predictor's half step).
 * **The pressure on the liquid** (:func:`ghost_forces`): a fluid particle within a support of a
   node on the void side (c_f / (1 - c_w) < 1/2) of a pocket of gauge pressure P gets
   a_i += (2 P / rho_i) sum_j V_j grad_i W_ij, the force of the missing part of its kernel as

@@ -30,10 +30,12 @@ from . import kernels as K
 
 # Rows of the sortable float state.
 X, Y, U, V, LOGR, MASS = range(6)
-# Trapped air (sph/air.py): the void is relabelled every this many steps (the pockets change slowly
-# against the acoustic step; their volume and pressure are measured at every evaluation of the
-# rates); a void region of fewer neighbour-grid cells than this holds no air (a pocket less than 4
-# cells across: smaller than the kernel can resolve).
+# Trapped air (sph/air.py): the void is relabelled every this many steps, and each pocket's volume,
+# pressure and the particles it acts on are measured once a step, at its start, and held through
+# the predictor's half step (the pockets change slowly against the acoustic step: at the paper
+# scene's +45 deg, 2 m/s pocket the liquid's speed times the pocket's perimeter times dt moves its
+# volume by ~1e-4 a step); a void region of fewer neighbour-grid cells than this holds no air (a
+# pocket less than 4 cells across: smaller than the kernel can resolve).
 AIR_EVERY = 2
 AIR_MIN_CELLS = 16
 
@@ -225,7 +227,7 @@ class SPHSolver:
         K.predict(self.kind, dt, sv[0], sv[1], sv[2], sv[3], sv[4], self.ax, self.ay, self.dl,
                   st[X], st[Y], st[U], st[V], st[LOGR])
         t1 = time.perf_counter()
-        self._rates()
+        t_air = self._rates(False)  # the pockets' state of the step's start (_prepare) is held
         t2 = time.perf_counter()
         xmin, ymin, xmax, ymax = self.escape_box
         bad = K.correct(self.kind, dt, sv[0], sv[1], sv[2], sv[3], sv[4], self.ax, self.ay, self.dl,
@@ -234,7 +236,7 @@ class SPHSolver:
         self.time += dt
         self.n_steps += 1
         self.timers["integration"] += (t1 - t0) + (t3 - t2)
-        self.timers["forces"] += t2 - t1
+        self.timers["forces"] += t2 - t1 - t_air
         self._n_nonfinite = int(bad)
         if bad:  # the run loop stops the run (health()); nothing more is computed on a broken state
             return
@@ -315,9 +317,8 @@ class SPHSolver:
         self.ids = K.permute_int(self.ids, order)
         if self.slip:
             self.normal = self._normal_by_id[:, self.ids]
-        if self.air is not None:  # the air model reads the last evaluation's density before the next one
+        if self.air is not None:  # the flags of the last labelling, for the steps until the next one
             self._tic = K.permute_int(self._tic, order)
-            self.rho = self.rho[order]
         st = self.state
         while True:
             mx = K.build_neighbours(st[X], st[Y], self.kind, self.start, ox, oy, self.cell_size, self.ncx,
@@ -327,35 +328,45 @@ class SPHSolver:
             self.width = int(mx * 1.25) + 1
             self.nbr = np.zeros((st.shape[1], self.width), dtype=np.int32)
         self.timers["neighbours"] += time.perf_counter() - t0
-        if self.air is not None and self.n_steps % AIR_EVERY == 0:
-            ta = time.perf_counter()
-            self._update_air()
-            self.timers["air"] += time.perf_counter() - ta
         t1 = time.perf_counter()
-        self._rates()
-        self.timers["forces"] += time.perf_counter() - t1
+        t_air = self._rates(True)
+        self.timers["forces"] += time.perf_counter() - t1 - t_air
         self._limits = K.step_limits(self.kind, st[U], st[V], self.ax, self.ay, st[LOGR], self.dl,
                                      numba.get_num_threads())
 
-    def _rates(self) -> None:
+    def _rates(self, step_start: bool) -> float:
+        """The rates at the current state; at a step's start (``step_start``) also the trapped
+        air's state: the void relabelled (every AIR_EVERY steps) and the pockets' volumes and
+        pressures and the particles they act on, which the predictor's half step keeps (its
+        particles are in the same order).  Returns the seconds the air model took."""
         st = self.state
         K.equation_of_state(st[X], st[Y], st[U], st[V], st[MASS], st[LOGR], self.kind, self.rho0, self.b_tait,
                             self.gamma, self.rho, self.p, self.packed)
         K.wall_extrapolation(st[X], st[Y], st[U], st[V], st[MASS], self.kind, self.nbr, self.count, self.rho,
                              self.p, self.h, self.gx, self.gy, self.rho0, self.b_tait, self.gamma, self.normal[0],
                              self.normal[1], self.slip, self.packed)
-        pockets = self.air is not None and self._node_cell.size > 0
-        if pockets:
-            ta = time.perf_counter()
-            self._pocket_state()
-            self.timers["air"] += time.perf_counter() - ta
+        if self.air is None:
+            K.fluid_rates(self.packed, self.kind, self.nbr, self.count, self.h, self.c0, self.rho0, self.delta,
+                          self.nu, self.alpha, self.gx, self.gy, self.fill_lo, self._tic, self.ax, self.ay, self.dl)
+            return 0.0
+        ta = time.perf_counter()
+        if step_start:
+            fresh = False
+            if self.n_steps % AIR_EVERY == 0:
+                self._update_air()  # also the live pockets' shares at this state
+                fresh = True
+            if self._node_cell.size:
+                self._pocket_state(fresh)
+        t_air = time.perf_counter() - ta
         K.fluid_rates(self.packed, self.kind, self.nbr, self.count, self.h, self.c0, self.rho0, self.delta,
                       self.nu, self.alpha, self.gx, self.gy, self.fill_lo, self._tic, self.ax, self.ay, self.dl)
-        if pockets:
+        if self._node_cell.size:
             ta = time.perf_counter()
             A.ghost_forces(st[X], st[Y], st[MASS], self.rho, self.kind, self.nbr, self.count, self.h, self._pext,
                            self.ax, self.ay)
-            self.timers["air"] += time.perf_counter() - ta
+            t_air += time.perf_counter() - ta
+        self.timers["air"] += t_air
+        return t_air
 
     # --- trapped air (sph/air.py) ------------------------------------------------------------
     def _init_air(self, air: Section) -> None:
@@ -380,13 +391,15 @@ class SPHSolver:
         self._slot_pressure = np.array([p.pressure for p in pockets], dtype=float)
         self._share = np.zeros((node_cell.size, A.NODE_SUB ** 2))
 
-    def _pocket_state(self) -> None:
+    def _pocket_state(self, fresh: bool) -> None:
         """Each live pocket's volume from the particles as they are now, its adiabatic gauge
-        pressure, and the fluid particles it acts on (sph/air.py)."""
+        pressure, and the fluid particles it acts on (sph/air.py); ``fresh``: the nodes' shares
+        are already those of this state (the labelling's)."""
         st = self.state
         ox, oy = self.grid_origin
-        A.node_shares(self._node_cell, self._open_area, st[X], st[Y], self.kind, st[MASS], self.rho, self.start, ox, oy,
-                      self.cell_size, self.ncx, self.ncy, self.h, self._share)
+        if not fresh:
+            A.node_shares(self._node_cell, self._open_area, st[X], st[Y], self.kind, st[MASS], self.rho, self.start,
+                          ox, oy, self.cell_size, self.ncx, self.ncy, self.h, self._share)
         vol = A.pocket_volumes(self._node_cell, self._node_slot, self._share, self._open_area, len(self._slot_pockets))
         tr = self.air
         p = tr.p_atm * ((self._slot_v_atm / np.maximum(vol, 1e-300)) ** tr.gamma - 1.0)
@@ -435,6 +448,7 @@ class SPHSolver:
                 slot_of_region[r] = k
             sel = slot_of_region[regions] >= 0
             self._set_pockets(cells[sel], slot_of_region[regions[sel]], [tracker.live[int(ids[r])] for r in live])
+            self._share = share[sel]
         else:
             ids = np.zeros(n, dtype=np.int64)
             self._set_pockets(np.zeros(0, np.int64), np.zeros(0, np.int64), [])
