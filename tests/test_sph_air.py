@@ -111,3 +111,54 @@ def test_pocket_nodes_are_each_kept_regions_void_and_open_cells_within_the_rings
     expect = sorted(pairs)
     assert list(zip(regions.tolist(), cells.tolist())) == expect
     assert len({r for r, _ in expect}) > 1  # several regions, so the order between them is tested
+
+
+def test_each_steps_pocket_state_is_that_of_its_particles_and_holds_through_the_half_step():
+    """The solver measures each pocket's shares, volume and pressure and the particles it acts on
+    once a step, at its start (sph/solver.py), on a labelling step from the labelling's own shares.
+    At every step's start, labelling or not, they are exactly what the kernels give for the
+    particles as they are then; and the predictor's half step acts with those of the step's start
+    (its ghost force is the kernel's with the start's pext), not with a remeasured state.  A liquid
+    piston driving into a sealed pocket (tests/test_air.py's), 0.01 m, 6 m/s, 40 steps."""
+    from wallimpact import config as C
+    from wallimpact.runner import build_case
+    from wallimpact.sph import solver as S
+
+    L, l, H = 0.3, 0.2, 0.1
+    tree = {"name": "air", "solver": "sph",
+            "scene": {"kind": "custom", "gravity": 0.0, "fluid": [{"box": [0.0, 0.0, L, H], "velocity": [6.0, 0.0]}],
+                      "walls": [[[-0.6, 0.0], [L + l, 0.0], [L + l, H], [-0.6, H]]],
+                      "probes": [[[L + l, 0.0], [L + l, H]]]},
+            "fluid": {"c0": 100.0}, "sph": {"d0": 0.01, "wall_slip": "free_slip"},
+            "air": {"model": "adiabatic"}, "run": {"t_end": 0.01}}
+    _, _, s = build_case(C.resolve(tree))
+    ox, oy = s.grid_origin
+    kinds = set()
+    for _ in range(40):
+        st = s.state
+        assert s._node_cell.size > 0
+        share = np.zeros_like(s._share)
+        A.node_shares(s._node_cell, s._open_area, st[S.X], st[S.Y], s.kind, st[S.MASS], s.rho, s.start, ox, oy,
+                      s.cell_size, s.ncx, s.ncy, s.h, share)
+        assert np.array_equal(share, s._share)
+        vol = A.pocket_volumes(s._node_cell, s._node_slot, share, s._open_area, len(s._slot_pockets))
+        assert [pk.volume for pk in s._slot_pockets] == vol.tolist()
+        pext = np.zeros(st.shape[1])
+        A.near_pressure(s._node_cell, s._node_slot, s._slot_pressure, share, st[S.X], st[S.Y], s.kind, s.start, ox, oy,
+                        s.cell_size, s.ncx, s.ncy, s.h, pext)
+        assert np.array_equal(pext, s._pext)
+        kinds.add(s.n_steps % S.AIR_EVERY == 0)
+        # the half step: the rates at the predicted state, with the start's pocket pressure and pext
+        # (a pocket remeasured there would have another pressure, and its particles another pext)
+        held, held_p = s._pext.copy(), [pk.pressure for pk in s._slot_pockets]
+        dt = s.stable_dt()
+        saved, rates = st[:5].copy(), (s.ax.copy(), s.ay.copy(), s.dl.copy())
+        K.predict(s.kind, dt, saved[0], saved[1], saved[2], saved[3], saved[4], s.ax, s.ay, s.dl,
+                  st[S.X], st[S.Y], st[S.U], st[S.V], st[S.LOGR])
+        s._rates(False)
+        assert np.array_equal(s._pext, held) and [pk.pressure for pk in s._slot_pockets] == held_p
+        st[:5] = saved  # back to the step's start and its rates, then the solver's own step
+        for mine, start in zip((s.ax, s.ay, s.dl), rates):
+            mine[:] = start
+        s.advance(dt)
+    assert kinds == {True, False} and np.any(s._pext > 0.0)  # the pocket is compressed by then

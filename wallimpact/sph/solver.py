@@ -317,7 +317,7 @@ class SPHSolver:
         self.ids = K.permute_int(self.ids, order)
         if self.slip:
             self.normal = self._normal_by_id[:, self.ids]
-        if self.air is not None:  # the flags of the last labelling, for the steps until the next one
+        if self.air is not None:  # the last labelling's flags (cleared since where a pocket acts), until the next one
             self._tic = K.permute_int(self._tic, order)
         st = self.state
         while True:
