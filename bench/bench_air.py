@@ -6,7 +6,7 @@ height 3.3 m), VOF at dx = 0.01 m or (``--solver sph``) SPH at d0 = 0.01 m, c0 =
 settings), the first 0.08 s on one thread, with ``air.model: adiabatic`` and ``none``, alternating, ``--repeats``
 times each from a fresh solver.  Prints the time per step of each, the air model's own share
 (``solver.timers["air"]``: labelling the void, the pockets' bookkeeping, writing their pressure
-back; for SPH also the pockets' volumes and forces at every evaluation of the rates and the
+back; for SPH also the pockets' volumes once a step, their forces at every evaluation of the rates and the
 tensile-instability flags) and the difference of the two runs' steps.  The best repeat is the
 figure the docs quote.
 Usage: python bench/bench_air.py [--solver vof|sph] [--dx DX] [--v0 V0] [--t-end T] [--repeats R]

@@ -51,7 +51,7 @@ def test_a_column_between_two_pockets_oscillates_at_the_mass_spring_frequency(so
     column's kinetic energy buys; each pocket keeps its air
     (p V^gamma = p_atm V0^gamma within 1%); the end wall reads the pocket's pressure.
     The SPH is held to the period (measured 0.116 s) and the
-    invariant; its swing is not within 5% (+7739 / -3847 Pa: the liquid next to the expanding
+    invariant; its swing is not within 5% (+7741 / -3759 Pa: the liquid next to the expanding
     pocket is in tension; docs/trapped-air.md, Limits), so neither the swing nor the wall's reading
     of it is asserted for it."""
     L, l1, l2, H = 0.5, 0.2, 0.2, 0.1
@@ -107,7 +107,7 @@ def test_a_liquid_piston_compresses_a_pocket_to_the_energy_balance(solver, v, dx
     at 0.01 m, 0.991 at 0.005 m; c0 = 100 m/s keeps the column rigid on the pocket's time scale).
     At the paper's c0 = 1400 m/s within 5% (measured 1.019 at 6 m/s, 1.04 at 2 and 4 m/s: the
     acoustic ringing of the column's front is larger against the pocket's pressure).  p V^gamma =
-    p_atm V0^gamma within 1% throughout.  SPH (free-slip walls): 1.004 at 2 m/s, 0.987 at 6 m/s,
+    p_atm V0^gamma within 1% throughout.  SPH (free-slip walls): 1.005 at 2 m/s, 0.988 at 6 m/s,
     1.017 at c0 = 1400 m/s; its pocket's volume at sealing, measured from the particles, is within
     0.2% of the geometric V0, and p V^gamma within 0.3% of p_atm V0^gamma."""
     L, l, H = 0.3, 0.2, 0.1
@@ -134,7 +134,7 @@ def test_a_pocket_vents_when_the_liquid_uncovers_an_opening(solver, tmp_path):
     pocket vents and the end wall's pressure returns to 0.  (p_atm = 100 Pa, so that the pocket's
     suction does not stop the column.  After the vent, films of liquid the column leaves at the top
     wall's end seal small regions for a few milliseconds at a time: their gauge pressure stays below
-    10% of that p_atm.)  Measured: VOF within 0.03 s, SPH 0.477 s."""
+    10% of that p_atm.)  Measured: VOF within 0.03 s, SPH 0.480 s."""
     H = 0.1
     walls = [[[-0.8, 0.0], [1.0, 0.0], [1.0, H], [0.3, H]]]  # floor, closed right end, a top wall over x > 0.3
     tree = _channel(solver, [0.3, 0.0, 0.8, H], [-1.0, 0.0], walls, [[1.0, 0.0], [1.0, H]], c0=50.0, h=0.01,
