@@ -345,21 +345,19 @@ class SPHSolver:
         K.wall_extrapolation(st[X], st[Y], st[U], st[V], st[MASS], self.kind, self.nbr, self.count, self.rho,
                              self.p, self.h, self.gx, self.gy, self.rho0, self.b_tait, self.gamma, self.normal[0],
                              self.normal[1], self.slip, self.packed)
-        if self.air is None:
-            K.fluid_rates(self.packed, self.kind, self.nbr, self.count, self.h, self.c0, self.rho0, self.delta,
-                          self.nu, self.alpha, self.gx, self.gy, self.fill_lo, self._tic, self.ax, self.ay, self.dl)
-            return 0.0
-        ta = time.perf_counter()
-        if step_start:
-            fresh = False
-            if self.n_steps % AIR_EVERY == 0:
+        t_air = 0.0
+        if self.air is not None and step_start:
+            ta = time.perf_counter()
+            labelled = self.n_steps % AIR_EVERY == 0
+            if labelled:
                 self._update_air()  # also the live pockets' shares at this state
-                fresh = True
             if self._node_cell.size:
-                self._pocket_state(fresh)
-        t_air = time.perf_counter() - ta
+                self._pocket_state(labelled)
+            t_air = time.perf_counter() - ta
         K.fluid_rates(self.packed, self.kind, self.nbr, self.count, self.h, self.c0, self.rho0, self.delta,
                       self.nu, self.alpha, self.gx, self.gy, self.fill_lo, self._tic, self.ax, self.ay, self.dl)
+        if self.air is None:
+            return 0.0
         if self._node_cell.size:
             ta = time.perf_counter()
             A.ghost_forces(st[X], st[Y], st[MASS], self.rho, self.kind, self.nbr, self.count, self.h, self._pext,
@@ -381,15 +379,16 @@ class SPHSolver:
         self._air_parent = np.zeros(3 * (ncell // 2 + self.ncy + 2) + 2, dtype=np.int64)
         self._pext = np.zeros(self.state.shape[1])
         self._near = np.zeros(ncell, dtype=np.int8)  # the cells near a pocket (the tensile-instability control's)
-        self._set_pockets(np.zeros(0, np.int64), np.zeros(0, np.int64), [])
+        self._set_pockets(np.zeros(0, np.int64), np.zeros(0, np.int64), [], np.zeros((0, A.NODE_SUB ** 2)))
         self.timers["air"] = 0.0
 
-    def _set_pockets(self, node_cell, node_slot, pockets) -> None:
-        """The nodes of the live pockets (cells, each one's slot) and the pockets by slot."""
+    def _set_pockets(self, node_cell, node_slot, pockets, share) -> None:
+        """The nodes of the live pockets (cells, each one's slot), the pockets by slot and the
+        nodes' liquid shares."""
         self._node_cell, self._node_slot, self._slot_pockets = node_cell, node_slot, pockets
         self._slot_v_atm = np.array([p.v_atm for p in pockets], dtype=float)
         self._slot_pressure = np.array([p.pressure for p in pockets], dtype=float)
-        self._share = np.zeros((node_cell.size, A.NODE_SUB ** 2))
+        self._share = share
 
     def _pocket_state(self, fresh: bool) -> None:
         """Each live pocket's volume from the particles as they are now, its adiabatic gauge
@@ -447,11 +446,11 @@ class SPHSolver:
             for k, r in enumerate(live):
                 slot_of_region[r] = k
             sel = slot_of_region[regions] >= 0
-            self._set_pockets(cells[sel], slot_of_region[regions[sel]], [tracker.live[int(ids[r])] for r in live])
-            self._share = share[sel]
+            self._set_pockets(cells[sel], slot_of_region[regions[sel]], [tracker.live[int(ids[r])] for r in live],
+                              share[sel])
         else:
             ids = np.zeros(n, dtype=np.int64)
-            self._set_pockets(np.zeros(0, np.int64), np.zeros(0, np.int64), [])
+            self._set_pockets(np.zeros(0, np.int64), np.zeros(0, np.int64), [], np.zeros((0, A.NODE_SUB ** 2)))
         A.cell_map(self._air_label, ids, self._air_prev, self._pcell, self._node_cell, self._node_slot,
                    self._slot_pressure)
         if self._node_cell.size:
