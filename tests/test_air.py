@@ -298,25 +298,34 @@ def test_the_pockets_pressure_is_written_to_their_void_and_a_vented_void_returns
     2 the void of a pocket that has just vented (region of id 0, its cells still at 7 kPa), columns
     1 and 3-5 liquid (held, at their own pressure).  The pocket's void and the liquid within the
     band take 2 kPa in pv; the vented void is back at p = 0 (the equation of state does not visit
-    a void cell beyond the liquid's rows, so nothing else resets it); the liquid's p is untouched."""
+    a void cell beyond the liquid's rows, so nothing else resets it); the liquid's p is untouched.
+    When the pocket then vents, its void and its band return to 0 (the call clears only the last
+    pockets' box grown by the band: it fails if the box is not grown)."""
     from wallimpact.vof.kernels import apply_pockets
     nx, ny = 6, 3
-    label = np.full((nx, ny), -1, dtype=np.int64)
+    label = np.full((nx, ny), -1, dtype=np.int32)
     label[0, :], label[2, :] = 0, 1
     held = np.ones((nx, ny), dtype=np.int8)
     held[0, :] = held[2, :] = 0
     p = np.full((nx, ny), 500.0)
     p[0, :], p[2, :] = 1.0, 7000.0
-    pv, prev, band = np.zeros((nx, ny)), np.zeros((nx, ny), dtype=np.int64), np.zeros((nx, ny), dtype=np.int8)
+    pv, prev, band = np.zeros((nx, ny)), np.zeros((nx, ny), dtype=np.int32), np.zeros((nx, ny), dtype=np.int8)
     pbox = np.array([0, 0, 0, 0, ny], dtype=np.int64)  # no pocket yet; every row to write
-    apply_pockets(label, np.array([5, 0]), np.array([2000.0, 0.0]), 0, nx, 0, ny, held, np.ones((nx, ny)), pv, p,
-                  prev, 1, band, pbox)
+    apply_pockets(label, np.array([5, 0]), np.array([2000.0, 0.0]), 0, nx, 0, ny, held, np.ones((nx, ny), np.int8),
+                  pv, p, prev, 1, band, pbox)
     assert (p[0] == 2000.0).all() and (p[2] == 0.0).all()
     assert (p[[1, 3, 4, 5]] == 500.0).all()
     assert (pv[0] == 2000.0).all() and (pv[1] == 2000.0).all() and (band[1] == 1).all()
     assert (pv[2:] == 0.0).all() and (band[2:] == 0).all()  # the band does not cross into another void
     assert (prev[0] == 5).all() and (prev[2] == 0).all() and (prev[1] == -1).all()
     assert list(pbox) == [0, 1, 0, ny, ny]  # the box of the pocket's cells, for the next labelling
+    # the pocket vents (its column is the atmosphere's): its void and its band are cleared, though
+    # the call clears only the last pockets' box grown by the band
+    label[0, :] = 0
+    apply_pockets(label, np.array([0, 0]), np.array([0.0, 0.0]), 0, nx, 0, ny, held, np.ones((nx, ny), np.int8),
+                  pv, p, prev, 1, band, pbox)
+    assert (pv == 0.0).all() and (band == 0).all() and (p[0] == 0.0).all() and (prev[0] == 0).all()
+    assert list(pbox) == [0, 0, 0, 0, ny]
 
 
 def test_a_report_of_a_custom_scene_with_air_lists_its_pocket(tmp_path):
@@ -378,7 +387,7 @@ def test_the_labelling_box_gives_the_whole_grids_pockets_to_the_bit():
     pockets, their pressures, the map, p, pv and the band are the same to the bit; a dry sliver
     is what the whole grid's labelling made of it, a void of no pocket (map -1, p 0, outside the
     band)."""
-    from wallimpact.vof.kernels import apply_pockets, dry_cavities, label_voids, open_air_rows
+    from wallimpact.vof.kernels import apply_pockets, dry_cavities, label_voids, open_air_rows, open_masks
     vol, au, av, F = _cup_grid()
     nx, ny = vol.shape
     dry = dry_cavities(vol, au, av, F)
@@ -388,10 +397,11 @@ def test_the_labelling_box_gives_the_whole_grids_pockets_to_the_bit():
     assert list(np.nonzero(ok)[0]) == [0, 1, 2, 3, 4, 5] + list(range(10, ny + 1))
     j_box = next(r for r in range(6 + 2 + 1, ny + 1) if ok[r])
     assert j_box == 10
+    masks = open_masks(vol, au, av)
     runs = {}
     for name, j1 in (("grid", ny), ("box", j_box)):
         held = np.zeros((nx, ny), dtype=np.int8)
-        prev, label = np.zeros((nx, ny), dtype=np.int64), np.full((nx, ny), -1, dtype=np.int64)
+        prev, label = np.zeros((nx, ny), dtype=np.int32), np.full((nx, ny), -1, dtype=np.int32)
         parent = np.zeros(3 * ((nx * (ny + 1)) // 2 + nx + 1) + 2, dtype=np.int64)
         pv, p, band = np.zeros((nx, ny)), np.zeros((nx, ny)), np.zeros((nx, ny), dtype=np.int8)
         pbox = np.array([0, 0, 0, 0, ny], dtype=np.int64)
@@ -405,10 +415,10 @@ def test_the_labelling_box_gives_the_whole_grids_pockets_to_the_bit():
             slot_of = np.full(tracker.next_id + 1, -1, dtype=np.int64)
             for s, pid in enumerate(slots):
                 slot_of[pid] = s
-            volume, atm, fa, ov = label_voids(held, vol, au, av, Fk, 0.1, 0, nx, 0, j1, prev, slot_of, len(slots),
+            volume, atm, fa, ov = label_voids(held, *masks, vol, Fk, 0.1, 0, nx, 0, j1, prev, slot_of, len(slots),
                                               pbox, parent, label)
             ids, pr = tracker.update(0.1 * step, volume, atm, fa, ov[:, :len(slots)], slots)
-            apply_pockets(label, ids, pr, 0, nx, 0, j1, held, vol, pv, p, prev, 2, band, pbox)
+            apply_pockets(label, ids, pr, 0, nx, 0, j1, held, masks[0], pv, p, prev, 2, band, pbox)
             out.append((volume[1:].copy(), fa[1:].copy(), ov.copy(), ids.copy(), pr.copy(), prev.copy(), pv.copy(),
                         p.copy(), band.copy()))
         runs[name] = out, tracker

@@ -80,31 +80,41 @@ class PocketTracker:
         atmosphere now, ``from_atm[c]`` the part of its volume that was atmosphere at the last
         labelling, ``overlap[c, s]`` the part that was the live pocket ``slots[s]``."""
         n, m = len(volume), len(slots)
-        ids = np.where(atmosphere, 0, -1).astype(np.int64)
-        pressure = np.zeros(n)
-        overlap = overlap.reshape(n, m)
+        # Python lists: a labelling has a few regions and pockets, fewer than a numpy call's own
+        # cost pays for (the sums below add in numpy's order, so the result is the same to the bit).
+        overlap = np.asarray(overlap, dtype=float).reshape(n, m)
+        vols = np.asarray(volume, dtype=float).tolist()
+        atm = np.asarray(atmosphere, dtype=bool).tolist()
+        from_atms = np.asarray(from_atm, dtype=float).tolist()
+        ov = overlap.tolist()
+        ids = [0 if a else -1 for a in atm]
+        pressure = [0.0] * n
+        if m <= 2:
+            was_air = [f + sum(row) for f, row in zip(from_atms, ov)]
+        else:
+            was_air = (np.asarray(from_atm, dtype=float) + overlap.sum(axis=1)).tolist()
+        vapour = [not a and w < VAPOUR_SHARE * v for a, w, v in zip(atm, was_air, vols)]
         # A region too small to hold air keeps none: its part of a pocket's air stays with the rest of the
         # pocket (the regions that can hold it, and the atmosphere's part, which is vented).
-        volume = np.asarray(volume, dtype=float)
-        from_atm = np.asarray(from_atm, dtype=float)
-        was_air = from_atm + overlap.sum(axis=1)
-        vapour = ~atmosphere & (was_air < VAPOUR_SHARE * volume)
-        holds = atmosphere | ((volume >= self.min_volume) & ~vapour)
-        cand = np.flatnonzero(~atmosphere & holds)
-        if m == 0 and cand.size == 0:
-            return ids, pressure  # no pocket live and no region to seal
+        holds = [a or (v >= self.min_volume and not vp) for a, v, vp in zip(atm, vols, vapour)]
+        candidates = [c for c in range(n) if holds[c] and not atm[c]]
+        if m == 0 and not candidates:
+            return np.array(ids, dtype=np.int64), np.zeros(n)  # no pocket live and no region to seal
         # each live pocket's volume at the last labelling, as found now: its air is shared over the
         # regions that hold it; a part that went into cavitation voids takes its share with it (lost)
         # unless it is the smaller part (a sliver), whose air the rest keeps
-        into_holding = overlap[holds].sum(axis=0)
-        into_vapour = overlap[vapour].sum(axis=0)
-        totals = np.where(into_vapour < into_holding, into_holding, into_holding + into_vapour).tolist()
+        into_holding, into_vapour = [0.0] * m, [0.0] * m
+        for c in range(n):
+            into = into_holding if holds[c] else (into_vapour if vapour[c] else None)
+            if into is not None and m:
+                row = ov[c]
+                for k in range(m):
+                    into[k] += row[k]
+        totals = [h if v < h else h + v for h, v in zip(into_holding, into_vapour)]
         air = {pid: self.live[pid].v_atm for pid in slots}  # the air before this update
-        # The candidates' rows as Python lists (a few regions and pockets: cheaper than numpy calls).
-        candidates = cand.tolist()
-        rows = overlap[cand].tolist()
-        cand_atm = from_atm[cand].tolist()
-        cand_vol = volume[cand].tolist()
+        rows = [ov[c] for c in candidates]
+        cand_atm = [from_atms[c] for c in candidates]
+        cand_vol = [vols[c] for c in candidates]
         # Ids: every (region, pocket) overlap, the largest first, gives the pocket's id to the region
         # holding most of it, one id a region; a region whose void was mostly atmosphere at the last
         # labelling is a new seal (a new id, counted), whatever sliver of a pocket it also holds.
@@ -142,15 +152,15 @@ class PocketTracker:
             s = slots.index(pid) if pid in slots else None
             # where most of it went: a pocket (merged), the atmosphere (vented), a cavitation void
             # (vapour), or nowhere that holds air (gone)
-            into = np.where(holds & (ids >= 0), overlap[:, s], 0.0) if s is not None else np.zeros(0)
-            swallowed = s is not None and np.any(overlap[vapour, s] > 0)
-            if into.size and into.max() > 0.0:
-                pocket.how_ended = "merged" if ids[int(np.argmax(into))] > 0 else "vented"
+            into = [ov[c][s] if holds[c] and ids[c] >= 0 else 0.0 for c in range(n)] if s is not None else []
+            swallowed = s is not None and any(vapour[c] and ov[c][s] > 0 for c in range(n))
+            if into and max(into) > 0.0:
+                pocket.how_ended = "merged" if ids[into.index(max(into))] > 0 else "vented"
             else:
                 pocket.how_ended = "vapour" if swallowed else "gone"
             pocket.t_ended, pocket.pressure = t, 0.0
             self.ended.append(pocket)
-        return ids, pressure
+        return np.array(ids, dtype=np.int64), np.array(pressure, dtype=float)
 
     def pockets(self) -> list[Pocket]:
         """Every pocket of the run so far, live and ended, by id."""

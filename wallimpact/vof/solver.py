@@ -238,14 +238,15 @@ class VOFSolver:
             from ..air import PocketTracker
             # a pocket smaller than AIR_MIN_CELLS cells is too small for the grid to hold: it is gone
             self.air = PocketTracker(air.p_atm, air.gamma, min_volume=AIR_MIN_CELLS * self.dx * self.dx)
-            self._air_prev = np.zeros(g.shape, dtype=np.int64)
-            self._air_label = np.full(g.shape, -1, dtype=np.int64)
+            self._air_prev = np.zeros(g.shape, dtype=np.int32)
+            self._air_label = np.full(g.shape, -1, dtype=np.int32)
             self._air_parent = np.zeros(3 * ((nx * (ny + 1)) // 2 + nx + 1) + 2, dtype=np.int64)
             # the box of the last labelling's pocket cells, and the row below which it wrote (all at first)
             self._air_pbox = np.array([0, 0, 0, 0, ny], dtype=np.int64)
             # the open cells the air model sees: the dry cavities the walls close off as -1 (kernels.dry_cavities)
             self._air_vol = np.where(K.dry_cavities(g.vol_c, g.au, g.av, self.M), -1.0, g.vol_c)
             self._air_open_rows = K.open_air_rows(self._air_vol, g.au, g.av)  # where the labelling may stop
+            self._air_open = K.open_masks(self._air_vol, g.au, g.av)  # open cells and faces as bytes
         self.mass0 = float(math.fsum(self.M.ravel()))
         self.escaped_mass = 0.0
         self.time = 0.0
@@ -330,10 +331,10 @@ class VOFSolver:
         for s, pid in enumerate(slots):
             slot_of[pid] = s
         volume, atmosphere, from_atm, overlap = K.label_voids(
-            self.held, self._air_vol, g.au, g.av, self.F, self.dx, i0, i1, j0, j1, self._air_prev, slot_of,
+            self.held, *self._air_open, self._air_vol, self.F, self.dx, i0, i1, j0, j1, self._air_prev, slot_of,
             len(slots), self._air_pbox, self._air_parent, self._air_label)
         ids, pressure = tracker.update(self.time, volume, atmosphere, from_atm, overlap[:, :len(slots)], slots)
-        K.apply_pockets(self._air_label, ids, pressure, i0, i1, j0, j1, self.held, self._air_vol, self._pv, self.p,
+        K.apply_pockets(self._air_label, ids, pressure, i0, i1, j0, j1, self.held, self._air_open[0], self._pv, self.p,
                         self._air_prev, AIR_BAND, self._air_band, self._air_pbox)
 
     def air_pockets(self) -> list:

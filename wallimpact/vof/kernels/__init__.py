@@ -47,6 +47,7 @@ from .air import (  # noqa: F401
     dry_cavities,
     label_voids,
     open_air_rows,
+    open_masks,
 )
 from .diagnostics import (  # noqa: F401
     cell_velocity,

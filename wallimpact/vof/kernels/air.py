@@ -28,7 +28,8 @@ DRY = -2
 
 
 @njit(**SERIAL)
-def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slots, pbox, parent, label):
+def label_voids(held, open_c, open_u, open_v, vol_c, F, dx, i0, i1, j0, j1, prev, slot_of, n_slots, pbox, parent,
+                label):
     """Label the void cells of the box [i0, i1) x [j0, j1) into connected regions.
 
     By runs: the void cells of each column i form runs of consecutive j (joined through open
@@ -36,12 +37,15 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
     atmosphere where it reaches the domain's or the box's edge.  The union-find works on runs, a
     few per column, not on cells.
 
-    ``prev`` [nx, ny] is the last labelling's map (>0 a pocket id, 0 atmosphere, -1 neither);
+    ``open_c`` [nx, ny], ``open_u`` [nx + 1, ny], ``open_v`` [nx, ny + 1] are the grid's open cells
+    and faces as int8 (:func:`open_masks`: the labelling reads them at every cell, a byte instead of
+    the float64 capacities); ``vol_c`` the cells' open fractions, read only for the void a region
+    sums.  ``prev`` [nx, ny] (int32) is the last labelling's map (>0 a pocket id, 0 atmosphere, -1 neither);
     ``slot_of`` maps a pocket id to its column of the overlap table (-1: not live); ``pbox``
     [i0, i1, j0, j1] the box holding every cell that was a pocket's (apply_pockets); ``parent``
     (int64, size >= 3 (i1 - i0) (j1 - j0) / 2 + 2 (i1 - i0) + 2) is work space; ``label`` [nx, ny]
-    receives the region of every void cell of the box and of the interface cells beside a region
-    (0 .. n - 1; DRY for a dry cavity's cells, vol_c < 0; -1 for the other cells).  Returns
+    (int32) receives the region of every void cell of the box and of the interface cells beside a region
+    (0 .. n - 1; DRY for a dry cavity's cells, open_c < 0; -1 for the other cells).  Returns
     (volume [n]: void volume = sum (1 - F) capacity; atmosphere [n]; from_atm [n]: the volume of
     cells that were atmosphere; overlap [n, n_slots]: the volume of cells that were each live
     pocket).  The atmosphere (region 0)
@@ -59,12 +63,12 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
         col_first[i - i0] = n_runs
         j = j0
         while j < j1:
-            if not (F[i, j] < 0.5 and vol_c[i, j] > 0.0):  # (written out: a helper taking arrays costs a call)
+            if not (F[i, j] < 0.5 and open_c[i, j] > 0):  # (written out: a helper taking arrays costs a call)
                 j += 1
                 continue
             a = j
             j += 1
-            while j < j1 and (F[i, j] < 0.5 and vol_c[i, j] > 0.0) and av[i, j] > 0.0:
+            while j < j1 and (F[i, j] < 0.5 and open_c[i, j] > 0) and open_v[i, j] > 0:
                 j += 1
             start[n_runs] = a
             end[n_runs] = j
@@ -83,10 +87,10 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
                     _join(parent, k, atm)
                 else:
                     for j in range(a, b):
-                        if (i == i0 and au[i, j] > 0.0) or (i == i1 - 1 and au[i + 1, j] > 0.0):
+                        if (i == i0 and open_u[i, j] > 0) or (i == i1 - 1 and open_u[i + 1, j] > 0):
                             _join(parent, k, atm)
                             break
-            if (a == j0 and a > 0 and av[i, a] > 0.0) or (b == j1 and b < ny and av[i, b] > 0.0):
+            if (a == j0 and a > 0 and open_v[i, a] > 0) or (b == j1 and b < ny and open_v[i, b] > 0):
                 _join(parent, k, atm)
         if i == i0:
             continue
@@ -101,7 +105,7 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
                 lo = max(start[r], start[k])
                 hi = min(end[r], end[k])
                 for j in range(lo, hi):
-                    if au[i, j] > 0.0:
+                    if open_u[i, j] > 0:
                         _join(parent, k, r)
                         break
                 r += 1
@@ -129,18 +133,18 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
     for i in range(i0, i1):
         in_pbox_i = pbox[0] <= i < pbox[1]
         for j in range(j0, j1):
-            if not (F[i, j] < 0.5 and vol_c[i, j] > 0.0):  # not void: labelled here
-                if held[i, j] == 1 or vol_c[i, j] <= 0.0:
-                    label[i, j] = DRY if vol_c[i, j] < 0.0 else -1
+            if not (F[i, j] < 0.5 and open_c[i, j] > 0):  # not void: labelled here
+                if held[i, j] == 1 or open_c[i, j] <= 0:
+                    label[i, j] = DRY if open_c[i, j] < 0 else -1
                     continue
                 c = -1
-                if i > i0 and F[i - 1, j] < 0.5 and vol_c[i - 1, j] > 0.0 and au[i, j] > 0.0:
+                if i > i0 and F[i - 1, j] < 0.5 and open_c[i - 1, j] > 0 and open_u[i, j] > 0:
                     c = label[i - 1, j]
-                elif i + 1 < i1 and F[i + 1, j] < 0.5 and vol_c[i + 1, j] > 0.0 and au[i + 1, j] > 0.0:
+                elif i + 1 < i1 and F[i + 1, j] < 0.5 and open_c[i + 1, j] > 0 and open_u[i + 1, j] > 0:
                     c = label[i + 1, j]
-                elif j > j0 and F[i, j - 1] < 0.5 and vol_c[i, j - 1] > 0.0 and av[i, j] > 0.0:
+                elif j > j0 and F[i, j - 1] < 0.5 and open_c[i, j - 1] > 0 and open_v[i, j] > 0:
                     c = label[i, j - 1]
-                elif j + 1 < j1 and F[i, j + 1] < 0.5 and vol_c[i, j + 1] > 0.0 and av[i, j + 1] > 0.0:
+                elif j + 1 < j1 and F[i, j + 1] < 0.5 and open_c[i, j + 1] > 0 and open_v[i, j + 1] > 0:
                     c = label[i, j + 1]
                 label[i, j] = c
                 if c < 0:
@@ -165,18 +169,40 @@ def label_voids(held, vol_c, au, av, F, dx, i0, i1, j0, j1, prev, slot_of, n_slo
 
 
 @njit(**SERIAL)
-def _label_at(label, vol_c, i, j, i0, i1, j0, j1):
+def open_masks(vol_c, au, av):
+    """The air model's view of the grid as int8 (static): ``open_c`` 1 for an open cell (vol_c > 0),
+    -1 for a dry cavity's (vol_c < 0, :func:`dry_cavities`), 0 for a wall; ``open_u``, ``open_v``
+    1 for an open face (au, av > 0).  label_voids and apply_pockets test these at every cell of
+    their box: a byte each instead of a float64 keeps the passes' memory traffic to that of F."""
+    nx, ny = vol_c.shape
+    open_c = np.zeros((nx, ny), dtype=np.int8)
+    open_u = np.zeros((nx + 1, ny), dtype=np.int8)
+    open_v = np.zeros((nx, ny + 1), dtype=np.int8)
+    for i in range(nx):
+        for j in range(ny):
+            open_c[i, j] = 1 if vol_c[i, j] > 0.0 else (-1 if vol_c[i, j] < 0.0 else 0)
+    for i in range(nx + 1):
+        for j in range(ny):
+            open_u[i, j] = 1 if au[i, j] > 0.0 else 0
+    for i in range(nx):
+        for j in range(ny + 1):
+            open_v[i, j] = 1 if av[i, j] > 0.0 else 0
+    return open_c, open_u, open_v
+
+
+@njit(**SERIAL)
+def _label_at(label, open_c, i, j, i0, i1, j0, j1):
     """A cell's label as the whole grid's labelling gives it: inside the box its own; outside it
     (no liquid there: label_voids' box is chosen so) 0, the atmosphere, for an open cell, DRY for a
     dry cavity's and -1 for a wall."""
     if i0 <= i < i1 and j0 <= j < j1:
         return label[i, j]
-    v = vol_c[i, j]
-    return 0 if v > 0.0 else (DRY if v < 0.0 else -1)
+    v = open_c[i, j]
+    return 0 if v > 0 else (DRY if v < 0 else -1)
 
 
 @njit(**SERIAL)
-def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, vol_c, pv, p, prev, band, in_band,
+def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, open_c, pv, p, prev, band, in_band,
                   pbox):
     """Write the regions' pocket ids into ``prev`` (the next labelling's map: a pocket id, 0 for the
     atmosphere, which is every open cell outside the box, -1 for a cell that is not void), and their
@@ -196,23 +222,27 @@ def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, vol_c
     ``pbox[4]`` the row below which this call wrote (the box and the band spread above it)."""
     nx, ny = pv.shape
     jw = min(max(pbox[4], j1), ny)  # the rows this call visits: [0, jw)
-    # First pass, over every cell once: its map entry, void pressure and band flag (0 until the
-    # second pass), and the list of the pockets' edge cells (a 4-neighbour outside the pocket).
-    # Second pass: each edge cell, in scan order, spreads its pocket's band.  (Every value lands as
-    # with the band spread during the scan: a cell of a pocket gets its own pressure from both
-    # writes, a band write never reaches another region's void, and the band writes to a liquid
-    # cell come in the same order, so the last is the same.)
+    # pv and in_band are nonzero only in the last call's pockets and their band (no other kernel
+    # writes them): clear that box, not every cell.  Then a pass over every cell once: its map
+    # entry, a pocket cell's void pressure, and the list of the pockets' edge cells (a 4-neighbour
+    # outside the pocket).  Last, each edge cell, in scan order, spreads its pocket's band.  (Every
+    # value lands as with the band spread during the scan: a cell of a pocket gets its own pressure
+    # from both writes, a band write never reaches another region's void, and the band writes to a
+    # liquid cell come in the same order, so the last is the same.)
+    if pbox[1] > pbox[0]:
+        for i in range(max(pbox[0] - band, 0), min(pbox[1] + band, nx)):
+            for j in range(max(pbox[2] - band, 0), min(pbox[3] + band, ny)):
+                pv[i, j] = 0.0
+                in_band[i, j] = 0
     edge = np.empty(nx * jw, dtype=np.int64)
     n_edge = 0
     bi0, bi1, bj0, bj1 = nx, 0, ny, 0
     for i in range(nx):
         in_i = i0 <= i < i1
         for j in range(jw):
-            pv[i, j] = 0.0
-            in_band[i, j] = 0
             if not (in_i and j0 <= j < j1):  # the open air, a dry cavity or a wall
-                if vol_c[i, j] != 0.0:
-                    prev[i, j] = 0 if vol_c[i, j] > 0.0 else -1
+                if open_c[i, j] != 0:
+                    prev[i, j] = 0 if open_c[i, j] > 0 else -1
                     if held[i, j] == 0:
                         p[i, j] = 0.0
                 else:
@@ -244,10 +274,10 @@ def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, vol_c
                 on_edge = (label[i - 1, j] != c or label[i + 1, j] != c or label[i, j - 1] != c or
                            label[i, j + 1] != c)
             else:
-                on_edge = ((i > 0 and _label_at(label, vol_c, i - 1, j, i0, i1, j0, j1) != c) or
-                           (i < nx - 1 and _label_at(label, vol_c, i + 1, j, i0, i1, j0, j1) != c) or
-                           (j > 0 and _label_at(label, vol_c, i, j - 1, i0, i1, j0, j1) != c) or
-                           (j < ny - 1 and _label_at(label, vol_c, i, j + 1, i0, i1, j0, j1) != c))
+                on_edge = ((i > 0 and _label_at(label, open_c, i - 1, j, i0, i1, j0, j1) != c) or
+                           (i < nx - 1 and _label_at(label, open_c, i + 1, j, i0, i1, j0, j1) != c) or
+                           (j > 0 and _label_at(label, open_c, i, j - 1, i0, i1, j0, j1) != c) or
+                           (j < ny - 1 and _label_at(label, open_c, i, j + 1, i0, i1, j0, j1) != c))
             if on_edge:
                 edge[n_edge] = i * ny + j
                 n_edge += 1
@@ -266,7 +296,7 @@ def apply_pockets(label, region_id, region_pressure, i0, i1, j0, j1, held, vol_c
         inside = i0 <= a0 and a1 <= i1 and j0 <= b0 and b1 <= j1
         for a in range(a0, a1):
             for b in range(b0, b1):
-                la = label[a, b] if inside else _label_at(label, vol_c, a, b, i0, i1, j0, j1)
+                la = label[a, b] if inside else _label_at(label, open_c, a, b, i0, i1, j0, j1)
                 if la == -1 or la == c:  # the liquid around the pocket, not another region's void
                     pv[a, b] = pr
                     in_band[a, b] = 1
