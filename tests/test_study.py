@@ -328,3 +328,91 @@ def test_only_runs_the_matching_cases_and_the_plan_stays_whole(tmp_path):
     assert f"4 of {len(cases)} cases complete, 0 failed, {len(cases) - 4} not selected" in r.output
     summary = study_report(out / "tiny", echo=lambda m: None)  # a partial study reports what it has
     assert summary["n_complete"] == 4 and summary["n_cases"] == len(cases)
+
+
+def test_replicas_rerun_every_ladder_level_with_one_setting_moved():
+    """study.replicas: each level of the solver's ladder once more per value of the key (ids named
+    by both settings); a value equal to the base's is the ladder run itself (one case, two rows);
+    the other solver and the base are not replicated; bad sections are one line naming the key."""
+    tree = json.loads(json.dumps(TINY_STUDY))
+    tree["study"]["replicas"] = {"sph.cfl": [0.2, 0.25]}  # the smoke preset's sph.cfl is 0.25
+    _, cases, rows = expand_study(tree)
+    _, cases0, rows0 = expand_study(TINY_STUDY)
+    reps = [r for r in rows if r.group == "replica"]
+    assert len(reps) == 2 * 3 * 2 and {r.solver for r in reps} == {"sph"}
+    assert len(cases) == len(cases0) + 2 * 3  # the cfl-0.25 replicas are the ladder runs
+    by_id = {c.id: c for c in cases}
+    ladder = {(r.scene, r.value): r.case for r in rows if r.group == "refine" and r.solver == "sph"}
+    for r in reps:
+        cfg = by_id[r.case].config
+        assert cfg.sph.d0 == r.value and cfg.probes.spacing <= r.value
+        if r.replica == "cfl-0.25":
+            assert r.case == ladder[(r.scene, r.value)]
+        else:
+            assert r.replica == "cfl-0.2" and cfg.sph.cfl == 0.2 and r.case.endswith("_cfl-0.2")
+    for study, key in (({"sph.d0": [0.01]}, "study.replicas.sph.d0"), ({"fluid.c0": [100]}, "study.replicas.fluid.c0"),
+                       ({"sph.cfl": [0.2], "sph.delta": [0.2]}, "study.replicas.sph.delta"),
+                       ({"sph.cfl": []}, "study.replicas.sph.cfl"), ({"sph.cfl": [-1]}, "study.replicas.sph.cfl")):
+        bad = json.loads(json.dumps(TINY_STUDY))
+        bad["study"]["replicas"] = study
+        with pytest.raises(C.ConfigError) as exc:
+            expand_study(bad)
+        assert str(exc.value).startswith(key) and "\n" not in str(exc.value)
+    no_ladder = json.loads(json.dumps(TINY_STUDY))
+    no_ladder["study"]["refine"] = {"sph.d0": [0.08, 0.04, 0.02]}
+    no_ladder["study"]["replicas"] = {"vof.cfl": [0.4]}
+    with pytest.raises(C.ConfigError, match="^study.replicas.vof.cfl: .*no study.refine ladder"):
+        expand_study(no_ladder)
+
+
+def test_gci_of_an_ensemble_is_the_gci_of_each_levels_mean():
+    """gci_table on rows made up by hand: a ladder 0.04 / 0.02 / 0.01 with two replicas a level.
+    Each level's mean and spread are those of its three runs, the GCI of the means is the GCI
+    procedure on them, u_single_fine adds the fine spread to it, and within_spread compares the
+    fine and medium means' difference with the spreads; a scene without replicas leaves them empty."""
+    from wallimpact.study import QUANTITIES, gci_table
+    from wallimpact.uncertainty import gci
+    runs = {0.04: [130.0, 100.0, 115.0], 0.02: [108.0, 96.0, 102.0], 0.01: [101.0, 99.0, 100.0]}
+    rows = []
+    for scene, replicated in (("a+25_v2", True), ("a+45_v2", False)):
+        for h, values in runs.items():
+            for k, v in enumerate(values if replicated else values[:1]):
+                rows.append({"case": f"{scene}_{h}_{k}", "solver": "sph", "scene": scene, "angle_deg": 25.0,
+                             "v0": 2.0, "air_model": "adiabatic", "group": "refine" if k == 0 else "replica",
+                             "key": "sph.d0", "value": h, "complete": True, **{q: v for q in QUANTITIES}})
+    gt = gci_table(pd.DataFrame(rows))
+    assert len(gt) == 2 * len(QUANTITIES)
+    r = gt[(gt.scene == "a+25_v2") & (gt.quantity == "impulse")].iloc[0]
+    means = [100.0, 102.0, 115.0]
+    assert [r.phi_mean_fine, r.phi_mean_medium, r.phi_mean_coarse] == pytest.approx(means)
+    assert [r.n_runs_fine, r.n_runs_medium, r.n_runs_coarse] == [3, 3, 3]
+    assert [r.spread_fine, r.spread_medium, r.spread_coarse] == pytest.approx([0.01, 6 / 102, 15 / 115])
+    ref = gci([0.01, 0.02, 0.04], means)
+    assert r.gci_fine_mean == pytest.approx(ref.gci_fine) and r.convergence_mean == ref.convergence
+    assert r.u_single_fine == pytest.approx(ref.gci_fine + 0.01)
+    assert r.within_spread == (0.02 <= 6 / 102)  # the means 2% apart, the medium runs 5.9% around theirs
+    assert r.phi_fine == 101.0 and r.gci_fine == pytest.approx(gci([0.01, 0.02, 0.04], [101.0, 108.0, 130.0]).gci_fine)
+    alone = gt[gt.scene == "a+45_v2"]
+    assert alone.gci_fine_mean.isna().all() and alone.spread_fine.isna().all()
+
+
+def test_a_study_with_replicas_reports_each_levels_ensemble(tmp_path):
+    """End to end (SPH, one scene, smoke): the ladder's three levels and one replica each; gci.csv's
+    means and spreads are those of each level's two runs in study.csv."""
+    tree = json.loads(json.dumps(TINY_STUDY))
+    tree["study"].update(solvers=["sph"], scenes=[{"angle_deg": 0, "v0": 4}], vary={},
+                         replicas={"sph.cfl": [0.2]})
+    status = run_study(tree, out=tmp_path, jobs=1, echo=lambda m: None, checks=False)
+    assert status["n_failed"] == 0 and status["n_complete"] == 6
+    root = tmp_path / "tiny"
+    study_report(root, echo=lambda m: None)
+    df = pd.read_csv(root / "study.csv")
+    assert sorted(df[df.group == "replica"].setting) == ["d0-0.02_cfl-0.2", "d0-0.04_cfl-0.2", "d0-0.08_cfl-0.2"]
+    gt = pd.read_csv(root / "gci.csv")
+    r = gt[gt.quantity == "impulse"].iloc[0]
+    for level, h in (("fine", 0.02), ("medium", 0.04), ("coarse", 0.08)):
+        runs = df[df.value.astype(float) == h].drop_duplicates("case").impulse_n_s_per_m.to_numpy()
+        assert len(runs) == 2 and r[f"n_runs_{level}"] == 2
+        assert r[f"phi_mean_{level}"] == pytest.approx(runs.mean(), rel=1e-12)
+        assert r[f"spread_{level}"] == pytest.approx(np.abs(runs / runs.mean() - 1).max(), rel=1e-9, abs=1e-15)
+    assert (root / "convergence_sph.png").stat().st_size > 0

@@ -18,10 +18,16 @@ A study config is an ordinary config (the *base*: scene, fluid, solvers' setting
         scene.length: [2.0]
         fidelity: [smoke]          # a preset, for every solver
         vof.fidelity: [paper]      # a preset for one solver only (<solver>.fidelity)
+      replicas:                    # optional: every ladder level rerun with one setting moved
+        sph.cfl: [0.24, 0.26]
 
 For every scene and solver it runs the base, each level of that solver's ladder, and each
-variation (a key of the other solver's section is not varied for this one).  Cases that
-resolve to the same config are run once.  The *reference* of a scene and solver is its
+variation (a key of the other solver's section is not varied for this one).  With
+``replicas`` (one key of a solver's section, not its ladder's) each ladder level is also run
+at each of the key's values: an ensemble per level, for a quantity so sensitive to small
+perturbations (a pocket breaking into bubbles) that one run per level is one sample of it;
+the GCI table then also gives each level's mean and spread and the GCI of the means
+(:func:`gci_table`).  Cases that resolve to the same config are run once.  The *reference* of a scene and solver is its
 finest ladder level, the most accurate run of that scene; every run's error is measured
 against it.  Where the paper preset ran for a scene and solver, every run of it also has
 its error against that paper-resolution result (``err_vs_paper_*``), and the summary names
@@ -85,10 +91,11 @@ class Run:
     scene: str
     angle_deg: float
     v0: float
-    group: str  # "base", "refine" or the varied key
-    key: str  # the varied config key ("" for the base)
-    value: float | str | None
+    group: str  # "base", "refine", "replica" or the varied key
+    key: str  # the varied config key ("" for the base; a replica's ladder key)
+    value: float | str | None  # a replica's ladder level
     preset: str = ""  # the fidelity preset the case is (the base's own, or the varied one); "" if none
+    replica: str = ""  # a replica's moved setting (e.g. "cfl-0.24"); "" for the other rows
 
 
 def _label(key: str, value) -> str:
@@ -113,10 +120,10 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
     study = tree.pop("study", None)
     if not isinstance(study, dict):
         raise ConfigError(f"study: {study!r} is not allowed; expected a mapping with solvers, scenes, refine, vary")
-    unknown = set(study) - {"solvers", "scenes", "refine", "vary"}
+    unknown = set(study) - {"solvers", "scenes", "refine", "vary", "replicas"}
     if unknown:
         k = sorted(unknown)[0]
-        raise ConfigError(f"study.{k}: is not a study key; allowed: solvers, scenes, refine, vary")
+        raise ConfigError(f"study.{k}: is not a study key; allowed: solvers, scenes, refine, vary, replicas")
     solvers = _check_list("study.solvers", study.get("solvers", list(SOLVERS)))
     for s in solvers:
         if s not in SOLVERS:
@@ -142,6 +149,7 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
         raise ConfigError(f"study.vary: {vary!r} is not allowed; expected a mapping of config keys to lists")
     for key, values in vary.items():
         _check_list(f"study.vary.{key}", values)
+    replicas = _replica_keys(study.get("replicas") or {}, ladders)
 
     base = resolve(tree, overrides)
     name = base.name
@@ -156,7 +164,7 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
     rows: list[Run] = []
 
     def add(cfg_tree: dict, solver: str, scene: str, angle: float, v0: float, group: str, key: str, value,
-            where: str, preset: str = ""):
+            where: str, preset: str = "", replica: str = ""):
         try:
             cfg = resolve(cfg_tree)
         except ConfigError as exc:
@@ -164,12 +172,13 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
         h = cfg.hash()
         if h not in by_hash:
             cid = f"{solver}_{scene}_{'base' if group == 'base' else _label(key, value)}"
+            cid += f"_{replica}" if replica else ""
             cid = "".join(c if c.isalnum() or c in "_.+-" else "-" for c in cid)
             while cid in cases:
                 cid += "x"
             by_hash[h] = cid
             cases[cid] = Case(cid, {"solver": solver, "scene": scene, key or "base": value}, cfg)
-        rows.append(Run(by_hash[h], solver, scene, angle, v0, group, key, value, preset))
+        rows.append(Run(by_hash[h], solver, scene, angle, v0, group, key, value, preset, replica))
 
     for i, sc in enumerate(scenes):
         if not isinstance(sc, dict):
@@ -193,6 +202,13 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
                     _set_dotted(tt, key, v)
                     _align_probes(tt, solver, key, v)
                     add(tt, solver, label, angle, v0, "refine", key, v, f"study.refine.{key}")
+                    if solver in replicas:
+                        rkey, rvalues = replicas[solver]
+                        for rv in rvalues:
+                            tr = copy.deepcopy(tt)
+                            _set_dotted(tr, rkey, rv)
+                            add(tr, solver, label, angle, v0, "replica", key, v, f"study.replicas.{rkey}",
+                                replica=_label(rkey, rv))
             for key, values in vary.items():
                 section = key.split(".")[0]
                 if section in SOLVERS and section != solver:
@@ -212,6 +228,29 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
                     add(tt, solver, label, angle, v0, row_key, row_key, v, f"study.vary.{key}",
                         str(v) if preset else "")
     return name, list(cases.values()), rows
+
+
+def _replica_keys(replicas, ladders: dict) -> dict:
+    """study.replicas validated: solver -> (key, values), one key of a solver's own section that
+    has a ladder, not the ladder's key."""
+    if not isinstance(replicas, dict):
+        raise ConfigError(f"study.replicas: {replicas!r} is not allowed; expected a mapping like "
+                          "{sph.cfl: [0.24, 0.26]}")
+    out = {}
+    for key, values in replicas.items():
+        solver = str(key).split(".")[0]
+        if solver not in SOLVERS or "." not in str(key):
+            raise ConfigError(f"study.replicas.{key}: is not allowed; expected a key of the sph or vof section")
+        if solver not in ladders:
+            raise ConfigError(f"study.replicas.{key}: is not allowed; the {solver} solver has no study.refine ladder "
+                              "to replicate")
+        if key == ladders[solver][0]:
+            raise ConfigError(f"study.replicas.{key}: is not allowed; it is the ladder's own key")
+        if solver in out:
+            raise ConfigError(f"study.replicas.{key}: is not allowed; one replica key per solver "
+                              f"({out[solver][0]} is given)")
+        out[solver] = (key, _check_list(f"study.replicas.{key}", values))
+    return out
 
 
 def _align_probes(tree: dict, solver: str, key: str, value: float):
@@ -271,6 +310,7 @@ def load_study(root: str | Path) -> pd.DataFrame:
         row = dict(r)
         if "preset" not in row:  # a plan written before rows named their preset: the varied ones only
             row["preset"] = str(r["value"]) if r["group"] == "fidelity" else ""
+        row.setdefault("replica", "")  # a plan written before replicas
         row["complete"] = bool(a)
         for c in cols:
             row[c] = a.get(c, np.nan)
@@ -278,7 +318,8 @@ def load_study(root: str | Path) -> pd.DataFrame:
         row["elements"] = row[solvers.get(r["solver"]).element_name]
         rows.append(row)
     df = pd.DataFrame(rows)
-    df["setting"] = [("base" if g == "base" else _label(k, v)) for g, k, v in zip(df.group, df.key, df.value)]
+    df["setting"] = [("base" if g == "base" else _label(k, v) + (f"_{rep}" if rep else ""))
+                     for g, k, v, rep in zip(df.group, df.key, df.value, df.replica)]
     # Errors against the reference: the finest ladder level of the scene and solver.
     for q in QUANTITIES:
         df[f"err_{QUANTITIES[q]}"] = np.nan
@@ -343,29 +384,72 @@ def preset_choice(df: pd.DataFrame, tol: float = 0.05) -> dict:
     return out
 
 
+LEVELS = ("fine", "medium", "coarse")
+
+
 def gci_table(df: pd.DataFrame) -> pd.DataFrame:
-    """The GCI of every quantity from every three consecutive complete ladder levels."""
+    """The GCI of every quantity from every three consecutive complete ladder levels.
+
+    Where the study has replicas (``study.replicas``) of all three levels, each level's runs (its
+    ladder run and its complete replicas) are an ensemble, and the row also gives, per level, the
+    number of runs, their mean and their spread (the largest |phi / mean - 1|); the GCI of the
+    means (``gci_fine_mean``, ``gci_medium_mean``, with their order and convergence); the
+    uncertainty of a single run of the level, ``u_single_fine`` = gci_fine_mean + spread_fine
+    (its distance from the converged mean is at most the mean's from it plus its own from the
+    mean); and ``within_spread``: whether the fine and medium means differ by less than the
+    larger of their spreads, where the ladder cannot tell the grid's error from the scatter.
+    Without replicas these columns are empty."""
     out = []
-    for (solver, scene), g in df[(df.group == "refine") & df.complete].groupby(["solver", "scene"]):
+    done = df[df.complete]
+    for (solver, scene), g in done[done.group == "refine"].groupby(["solver", "scene"]):
         g = g.drop_duplicates("case").sort_values("value", key=lambda s: s.astype(float))
         h = g.value.astype(float).to_numpy()
+        reps = done[(done.solver == solver) & (done.scene == scene) & (done.group == "replica")]
         for k in range(len(g) - 2):
             trio = g.iloc[k:k + 3]
+            members = []  # each level's runs: the ladder run and its replicas (each case once)
+            for _, r in trio.iterrows():
+                m = pd.concat([r.to_frame().T, reps[reps.value.astype(float) == float(r.value)]])
+                members.append(m.drop_duplicates("case"))
+            ensemble = all(len(m) >= 2 for m in members)
             for q, short in QUANTITIES.items():
                 phi = trio[q].to_numpy(float)
                 if not np.all(np.isfinite(phi)):
                     continue
                 res = gci(h[k:k + 3], phi)
-                out.append({"solver": solver, "scene": scene, "angle_deg": trio.angle_deg.iloc[0],
-                            "v0": trio.v0.iloc[0], "air_model": trio.air_model.iloc[0],
-                            "key": trio.key.iloc[0], "quantity": short,
-                            "h_fine": res.h[0], "h_medium": res.h[1], "h_coarse": res.h[2],
-                            "phi_fine": res.phi[0], "phi_medium": res.phi[1], "phi_coarse": res.phi[2],
-                            "observed_order": res.order, "order_used": res.order_used,
-                            "safety_factor": res.safety_factor, "convergence": res.convergence,
-                            "phi_extrapolated": res.phi_extrapolated,
-                            "gci_fine": res.gci_fine, "gci_medium": res.gci_medium})
+                row = {"solver": solver, "scene": scene, "angle_deg": trio.angle_deg.iloc[0],
+                       "v0": trio.v0.iloc[0], "air_model": trio.air_model.iloc[0],
+                       "key": trio.key.iloc[0], "quantity": short,
+                       "h_fine": res.h[0], "h_medium": res.h[1], "h_coarse": res.h[2],
+                       "phi_fine": res.phi[0], "phi_medium": res.phi[1], "phi_coarse": res.phi[2],
+                       "observed_order": res.order, "order_used": res.order_used,
+                       "safety_factor": res.safety_factor, "convergence": res.convergence,
+                       "phi_extrapolated": res.phi_extrapolated,
+                       "gci_fine": res.gci_fine, "gci_medium": res.gci_medium}
+                row.update(_ensemble_columns(h[k:k + 3], [m[q].to_numpy(float) for m in members] if ensemble
+                                             else None))
+                out.append(row)
     return pd.DataFrame(out)
+
+
+def _ensemble_columns(h, values) -> dict:
+    """The replica columns of a gci.csv row (see gci_table); NaN without an ensemble of every level."""
+    cols = {f"{c}_{lv}": np.nan for c in ("n_runs", "phi_mean", "spread") for lv in LEVELS}
+    cols.update({"observed_order_mean": np.nan, "convergence_mean": "", "gci_fine_mean": np.nan,
+                 "gci_medium_mean": np.nan, "u_single_fine": np.nan, "u_single_medium": np.nan,
+                 "within_spread": np.nan})
+    if values is None or not all(np.all(np.isfinite(v)) for v in values):
+        return cols
+    means = [float(np.mean(v)) for v in values]
+    spreads = [float(np.max(np.abs(v / m - 1.0))) if m else np.nan for v, m in zip(values, means)]
+    for lv, v, m, sp in zip(LEVELS, values, means, spreads):
+        cols[f"n_runs_{lv}"], cols[f"phi_mean_{lv}"], cols[f"spread_{lv}"] = len(v), m, sp
+    res = gci(h, means)
+    cols.update({"observed_order_mean": res.order, "convergence_mean": res.convergence,
+                 "gci_fine_mean": res.gci_fine, "gci_medium_mean": res.gci_medium,
+                 "u_single_fine": res.gci_fine + spreads[0], "u_single_medium": res.gci_medium + spreads[1],
+                 "within_spread": bool(abs(means[1] / means[0] - 1.0) <= max(spreads[0], spreads[1]))})
+    return cols
 
 
 QS_WINDOWS_S = (0.005, 0.01, 0.02, 0.04, 0.08)  # the sensor question's time windows
@@ -522,6 +606,7 @@ def _plot_convergence(df: pd.DataFrame, gt: pd.DataFrame, solver: str, path: Pat
     import matplotlib.pyplot as plt
 
     g = df[(df.solver == solver) & (df.group == "refine") & df.complete]
+    reps = df[(df.solver == solver) & (df.group == "replica") & df.complete]
     if g.empty:
         return None
     fig, axes = plt.subplots(1, len(QUANTITIES), figsize=(4.2 * len(QUANTITIES), 4.2))
@@ -534,7 +619,10 @@ def _plot_convergence(df: pd.DataFrame, gt: pd.DataFrame, solver: str, path: Pat
                 if len(row):
                     r = row.iloc[0]
                     label += f" (p = {r.observed_order:.2f}, {r.convergence})"
-            ax.semilogx(s.value.astype(float), s[q] / 1e3, "o-", label=label)
+            (line,) = ax.semilogx(s.value.astype(float), s[q] / 1e3, "o-", label=label)
+            r = reps[reps.scene == scene].drop_duplicates("case")
+            if len(r):  # the replicas of each level, unjoined: the scatter the ladder sits in
+                ax.semilogx(r.value.astype(float), r[q] / 1e3, "x", color=line.get_color(), ms=5)
         ax.set_xlabel(f"{g.key.iloc[0]} [m]")
         ax.set_ylabel(f"{short.replace('_', ' ')} [k{'Pa' if 'pa' in q else 'N/m' if 'force' in q else 'N s/m'}]")
         levels = sorted(g.value.astype(float).unique())
@@ -544,7 +632,7 @@ def _plot_convergence(df: pd.DataFrame, gt: pd.DataFrame, solver: str, path: Pat
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=6)
     fig.suptitle(f"{solver.upper()}: convergence with resolution (observed order p from the three finest "
-                 "levels)", fontsize=10)
+                 "levels" + ("; x: replicas" if len(reps) else "") + ")", fontsize=10)
     fig.tight_layout()
     _save(fig, path)
     return path
