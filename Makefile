@@ -78,11 +78,13 @@ air-study: $(STAMP)
 	$(BIN)/wallimpact study configs/air_study_sph.yaml --out results
 	$(BIN)/wallimpact study configs/air_study_sph_fine.yaml --out results
 
-## The SPH at +25 deg, where one run a resolution does not converge: each level of d0 = 0.02 / 0.01 /
-## 0.005 m at 2 and 6 m/s run three times (sph.cfl 0.24, 0.25, 0.26), the GCI of the means
-## (results/air_study_sph_replicas/, about 70 min).
+## Both solvers at +25 deg, where one run a resolution does not converge: each level of the ladder
+## 0.02 / 0.01 / 0.005 m at 2 and 6 m/s run three times (sph.cfl 0.24, 0.25, 0.26; vof.cfl 0.48, 0.5,
+## 0.52), the GCI of the means (results/air_study_sph_replicas/, about 70 min;
+## results/air_study_vof_replicas/, about 15 min).
 air-study-replicas: $(STAMP)
 	$(BIN)/wallimpact study configs/air_study_sph_replicas.yaml --out results
+	$(BIN)/wallimpact study configs/air_study_vof_replicas.yaml --out results
 
 ## The paper's Figures 5 and 6: pressure fields of both solvers at v0 = 2 m/s, alpha = +-45 deg.
 FRAME_TIMES ?= 0.02,0.05,0.1,0.2

@@ -332,24 +332,23 @@ def test_only_runs_the_matching_cases_and_the_plan_stays_whole(tmp_path):
 
 def test_replicas_rerun_every_ladder_level_with_one_setting_moved():
     """study.replicas: each level of the solver's ladder once more per value of the key (ids named
-    by both settings); a value equal to the base's is the ladder run itself (one case, two rows);
-    the other solver and the base are not replicated; bad sections are one line naming the key."""
+    by both settings); a value equal to the base's is the ladder run itself and adds nothing (no
+    case, no row: the ensemble would count it twice); the other solver and the base are not
+    replicated; bad sections are one line naming the key."""
     tree = json.loads(json.dumps(TINY_STUDY))
     tree["study"]["replicas"] = {"sph.cfl": [0.2, 0.25]}  # the smoke preset's sph.cfl is 0.25
     _, cases, rows = expand_study(tree)
     _, cases0, rows0 = expand_study(TINY_STUDY)
     reps = [r for r in rows if r.group == "replica"]
-    assert len(reps) == 2 * 3 * 2 and {r.solver for r in reps} == {"sph"}
-    assert len(cases) == len(cases0) + 2 * 3  # the cfl-0.25 replicas are the ladder runs
+    assert len(reps) == 2 * 3 and {r.solver for r in reps} == {"sph"} and {r.replica for r in reps} == {"cfl-0.2"}
+    assert len(cases) == len(cases0) + 2 * 3 and len(rows) == len(rows0) + 2 * 3
     by_id = {c.id: c for c in cases}
     ladder = {(r.scene, r.value): r.case for r in rows if r.group == "refine" and r.solver == "sph"}
+    assert len(ladder) == 2 * 3
     for r in reps:
         cfg = by_id[r.case].config
         assert cfg.sph.d0 == r.value and cfg.probes.spacing <= r.value
-        if r.replica == "cfl-0.25":
-            assert r.case == ladder[(r.scene, r.value)]
-        else:
-            assert r.replica == "cfl-0.2" and cfg.sph.cfl == 0.2 and r.case.endswith("_cfl-0.2")
+        assert cfg.sph.cfl == 0.2 and r.case.endswith("_cfl-0.2") and r.case != ladder[(r.scene, r.value)]
     for study, key in (({"sph.d0": [0.01]}, "study.replicas.sph.d0"), ({"fluid.c0": [100]}, "study.replicas.fluid.c0"),
                        ({"sph.cfl": [0.2], "sph.delta": [0.2]}, "study.replicas.sph.delta"),
                        ({"sph.cfl": []}, "study.replicas.sph.cfl"), ({"sph.cfl": [-1]}, "study.replicas.sph.cfl")):
@@ -391,6 +390,9 @@ def test_gci_of_an_ensemble_is_the_gci_of_each_levels_mean():
     assert r.gci_fine_mean == pytest.approx(ref.gci_fine) and r.convergence_mean == ref.convergence
     assert r.u_single_fine == pytest.approx(ref.gci_fine + 0.01)
     assert r.within_spread == (0.02 <= 6 / 102)  # the means 2% apart, the medium runs 5.9% around theirs
+    from wallimpact.study import _ensemble_columns
+    zero = _ensemble_columns([0.01, 0.02, 0.04], [np.zeros(2), np.array([1.0, 2.0]), np.array([2.0, 3.0])])
+    assert np.isnan(zero["within_spread"]) and zero["phi_mean_fine"] == 0.0  # a zero mean: no ratio
     assert r.phi_fine == 101.0 and r.gci_fine == pytest.approx(gci([0.01, 0.02, 0.04], [101.0, 108.0, 130.0]).gci_fine)
     alone = gt[gt.scene == "a+45_v2"]
     assert alone.gci_fine_mean.isna().all() and alone.spread_fine.isna().all()

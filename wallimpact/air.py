@@ -81,7 +81,7 @@ class PocketTracker:
         labelling, ``overlap[c, s]`` the part that was the live pocket ``slots[s]``."""
         n, m = len(volume), len(slots)
         # Python lists: a labelling has a few regions and pockets, fewer than a numpy call's own
-        # cost pays for (the sums below add in numpy's order, so the result is the same to the bit).
+        # cost pays for (the sums add as numpy's would, so the result is the same to the bit).
         overlap = np.asarray(overlap, dtype=float).reshape(n, m)
         vols = np.asarray(volume, dtype=float).tolist()
         atm = np.asarray(atmosphere, dtype=bool).tolist()
@@ -103,13 +103,9 @@ class PocketTracker:
         # each live pocket's volume at the last labelling, as found now: its air is shared over the
         # regions that hold it; a part that went into cavitation voids takes its share with it (lost)
         # unless it is the smaller part (a sliver), whose air the rest keeps
-        into_holding, into_vapour = [0.0] * m, [0.0] * m
-        for c in range(n):
-            into = into_holding if holds[c] else (into_vapour if vapour[c] else None)
-            if into is not None and m:
-                row = ov[c]
-                for k in range(m):
-                    into[k] += row[k]
+        # (numpy's sums: over many regions of one pocket it adds pairwise, not left to right)
+        into_holding = overlap[np.array(holds, dtype=bool)].sum(axis=0).tolist()
+        into_vapour = overlap[np.array(vapour, dtype=bool)].sum(axis=0).tolist()
         totals = [h if v < h else h + v for h, v in zip(into_holding, into_vapour)]
         air = {pid: self.live[pid].v_atm for pid in slots}  # the air before this update
         rows = [ov[c] for c in candidates]

@@ -24,10 +24,11 @@ A study config is an ordinary config (the *base*: scene, fluid, solvers' setting
 For every scene and solver it runs the base, each level of that solver's ladder, and each
 variation (a key of the other solver's section is not varied for this one).  With
 ``replicas`` (one key of a solver's section, not its ladder's) each ladder level is also run
-at each of the key's values: an ensemble per level, for a quantity so sensitive to small
-perturbations (a pocket breaking into bubbles) that one run per level is one sample of it;
-the GCI table then also gives each level's mean and spread and the GCI of the means
-(:func:`gci_table`).  Cases that resolve to the same config are run once.  The *reference* of a scene and solver is its
+at each of the key's values (a value equal to the level's own adds nothing): an ensemble per
+level, for a quantity so sensitive to small perturbations (a pocket breaking into bubbles) that
+one run per level is one sample of it; the GCI table then also gives each level's mean and
+spread and the GCI of the means (:func:`gci_table`).  Cases that resolve to the same config are
+run once.  The *reference* of a scene and solver is its
 finest ladder level, the most accurate run of that scene; every run's error is measured
 against it.  Where the paper preset ran for a scene and solver, every run of it also has
 its error against that paper-resolution result (``err_vs_paper_*``), and the summary names
@@ -164,12 +165,16 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
     rows: list[Run] = []
 
     def add(cfg_tree: dict, solver: str, scene: str, angle: float, v0: float, group: str, key: str, value,
-            where: str, preset: str = "", replica: str = ""):
+            where: str, preset: str = "", replica: str = "", unless: str = "") -> str:
+        """Add the row (and its case, unless an equal config has one); return the case id.  A row
+        whose case would be ``unless`` is not added (a replica at its ladder level's own setting)."""
         try:
             cfg = resolve(cfg_tree)
         except ConfigError as exc:
             raise ConfigError(f"{where}: {exc}") from None
         h = cfg.hash()
+        if unless and by_hash.get(h) == unless:
+            return unless
         if h not in by_hash:
             cid = f"{solver}_{scene}_{'base' if group == 'base' else _label(key, value)}"
             cid += f"_{replica}" if replica else ""
@@ -179,6 +184,7 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
             by_hash[h] = cid
             cases[cid] = Case(cid, {"solver": solver, "scene": scene, key or "base": value}, cfg)
         rows.append(Run(by_hash[h], solver, scene, angle, v0, group, key, value, preset, replica))
+        return by_hash[h]
 
     for i, sc in enumerate(scenes):
         if not isinstance(sc, dict):
@@ -201,14 +207,14 @@ def expand_study(tree: dict, overrides: dict | None = None) -> tuple[str, list[C
                     tt = copy.deepcopy(t)
                     _set_dotted(tt, key, v)
                     _align_probes(tt, solver, key, v)
-                    add(tt, solver, label, angle, v0, "refine", key, v, f"study.refine.{key}")
+                    level = add(tt, solver, label, angle, v0, "refine", key, v, f"study.refine.{key}")
                     if solver in replicas:
                         rkey, rvalues = replicas[solver]
                         for rv in rvalues:
                             tr = copy.deepcopy(tt)
                             _set_dotted(tr, rkey, rv)
                             add(tr, solver, label, angle, v0, "replica", key, v, f"study.replicas.{rkey}",
-                                replica=_label(rkey, rv))
+                                replica=_label(rkey, rv), unless=level)
             for key, values in vary.items():
                 section = key.split(".")[0]
                 if section in SOLVERS and section != solver:
@@ -391,13 +397,15 @@ def gci_table(df: pd.DataFrame) -> pd.DataFrame:
     """The GCI of every quantity from every three consecutive complete ladder levels.
 
     Where the study has replicas (``study.replicas``) of all three levels, each level's runs (its
-    ladder run and its complete replicas) are an ensemble, and the row also gives, per level, the
+    ladder run and its complete replicas; a level with a missing value of the quantity gives the
+    row no ensemble) are an ensemble, and the row also gives, per level, the
     number of runs, their mean and their spread (the largest |phi / mean - 1|); the GCI of the
     means (``gci_fine_mean``, ``gci_medium_mean``, with their order and convergence); the
     uncertainty of a single run of the level, ``u_single_fine`` = gci_fine_mean + spread_fine
     (its distance from the converged mean is at most the mean's from it plus its own from the
-    mean); and ``within_spread``: whether the fine and medium means differ by less than the
-    larger of their spreads, where the ladder cannot tell the grid's error from the scatter.
+    mean); and ``within_spread``: whether the fine and medium means differ by no more than the
+    larger of their spreads (relative to the fine mean; empty where it is 0), where the ladder
+    cannot tell the grid's error from the scatter.
     Without replicas these columns are empty."""
     out = []
     done = df[df.complete]
@@ -447,8 +455,9 @@ def _ensemble_columns(h, values) -> dict:
     res = gci(h, means)
     cols.update({"observed_order_mean": res.order, "convergence_mean": res.convergence,
                  "gci_fine_mean": res.gci_fine, "gci_medium_mean": res.gci_medium,
-                 "u_single_fine": res.gci_fine + spreads[0], "u_single_medium": res.gci_medium + spreads[1],
-                 "within_spread": bool(abs(means[1] / means[0] - 1.0) <= max(spreads[0], spreads[1]))})
+                 "u_single_fine": res.gci_fine + spreads[0], "u_single_medium": res.gci_medium + spreads[1]})
+    if means[0] != 0.0 and np.isfinite(spreads[0]) and np.isfinite(spreads[1]):
+        cols["within_spread"] = bool(abs(means[1] / means[0] - 1.0) <= max(spreads[0], spreads[1]))
     return cols
 
 
