@@ -80,8 +80,8 @@ air-study: $(STAMP)
 
 ## Both solvers at +25 deg, where one run a resolution does not converge: each level of the ladder
 ## 0.02 / 0.01 / 0.005 m at 2 and 6 m/s run three times (sph.cfl 0.24, 0.25, 0.26; vof.cfl 0.48, 0.5,
-## 0.52), the GCI of the means (results/air_study_sph_replicas/, about 70 min;
-## results/air_study_vof_replicas/, about 15 min).
+## 0.52), the GCI of the means (results/air_study_sph_replicas/, about 1 h;
+## results/air_study_vof_replicas/, about 10 min).
 air-study-replicas: $(STAMP)
 	$(BIN)/wallimpact study configs/air_study_sph_replicas.yaml --out results
 	$(BIN)/wallimpact study configs/air_study_vof_replicas.yaml --out results

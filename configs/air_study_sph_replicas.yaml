@@ -3,7 +3,7 @@
 # 0.26 (the base's 0.25 moved by 4%: the same discretisation in space, a perturbation of every
 # trajectory), so that each level is an ensemble of three runs and gci.csv gives each level's mean
 # and spread and the GCI of the means (wallimpact study configs/air_study_sph_replicas.yaml;
-# docs/trapped-air.md).  Otherwise configs/air_study_sph_fine.yaml's settings.  About 70 min on
+# docs/trapped-air.md).  Otherwise configs/air_study_sph_fine.yaml's settings.  About 1 h on
 # 2 cores.
 name: air_study_sph_replicas
 solver: sph

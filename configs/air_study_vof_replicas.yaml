@@ -3,7 +3,7 @@
 # also run at vof.cfl = 0.48 and 0.52 (the base's 0.5 moved by 4%, as make vof-cfl-spread does for
 # Table 1), so that each level is an ensemble of three runs and gci.csv gives each level's mean and
 # spread and the GCI of the means (wallimpact study configs/air_study_vof_replicas.yaml;
-# docs/trapped-air.md).  Otherwise configs/air_study.yaml's settings.  About 15 min on 2 cores.
+# docs/trapped-air.md).  Otherwise configs/air_study.yaml's settings.  About 10 min on 2 cores.
 name: air_study_vof_replicas
 solver: vof
 fidelity: fast
