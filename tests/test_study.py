@@ -219,6 +219,25 @@ def test_uncertainty_of_a_level_in_two_triplets_comes_from_the_finer_one(tmp_pat
         np.testing.assert_array_equal(out.gci_impulse.to_numpy(), [0.03, 0.2])
 
 
+def test_uncertainty_of_a_replicated_level_is_that_of_one_run(tmp_path):
+    """A gci.csv row with replicas gives a case at its level u_single (the GCI of the means plus the
+    level's spread), not the single runs' GCI; a row without them (empty u_single) its GCI."""
+    from wallimpact.report import attach_uncertainty
+    rows = [{"solver": "sph", "scene": "a+25_v2", "angle_deg": 25, "v0": 2, "quantity": "impact_stage",
+             "h_fine": 0.005, "h_medium": 0.01, "gci_fine": 0.5, "gci_medium": 0.4, "u_single_fine": 0.57,
+             "u_single_medium": 0.49},
+            {"solver": "sph", "scene": "a+25_v2", "angle_deg": 25, "v0": 2, "quantity": "impulse",
+             "h_fine": 0.005, "h_medium": 0.01, "gci_fine": 0.01, "gci_medium": 0.04, "u_single_fine": np.nan,
+             "u_single_medium": np.nan}]
+    path = tmp_path / "gci.csv"
+    pd.DataFrame(rows).to_csv(path, index=False)
+    cases = pd.DataFrame([{"solver": "sph", "angle_deg": 25.0, "v0": 2.0, "resolution_m": 0.01},
+                          {"solver": "sph", "angle_deg": 25.0, "v0": 2.0, "resolution_m": 0.005}])
+    out = attach_uncertainty(cases, path)
+    np.testing.assert_array_equal(out.gci_impact_stage.to_numpy(), [0.49, 0.57])
+    np.testing.assert_array_equal(out.gci_impulse.to_numpy(), [0.04, 0.01])
+
+
 def test_uncertainty_comes_from_a_study_of_the_same_air_model_and_the_later_file_at_a_tie(tmp_path):
     """Two gci.csv files with the same scene: a study without air (written before the air model:
     no air_model column) and one with air.  A case with air takes the air study's value whatever

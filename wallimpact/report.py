@@ -130,7 +130,8 @@ def attach_uncertainty(cases: pd.DataFrame, gci_path) -> pd.DataFrame:
     ``gci_scene`` names the study scene it came from; NaN where the study has no such level.
     With a ladder of four levels or more a resolution can be the fine level of one triplet and
     the medium level of the next finer one: the finer triplet's estimate is used (it rests on
-    the better-resolved runs)."""
+    the better-resolved runs).  Where a row has replicas (``u_single_fine``, ``u_single_medium``:
+    study.gci_table) that uncertainty of a single run is used instead of the single runs' GCI."""
     cases = cases.copy()
     for q in GCI_COLUMNS:
         cases[f"gci_{q}"] = np.nan
@@ -159,8 +160,11 @@ def attach_uncertainty(cases: pd.DataFrame, gci_path) -> pd.DataFrame:
         # coarsest triplet first, so that the finest one's value is the one left
         mine = cand[(cand.scene == scene) & (cand._file == k)]
         for _, r in mine.sort_values("h_fine", ascending=False).iterrows():
-            value = r.gci_fine if np.isclose(r.h_fine, h) else r.gci_medium
-            cases.loc[idx, f"gci_{r.quantity}"] = value
+            level = "fine" if np.isclose(r.h_fine, h) else "medium"
+            # a study with replicas: the uncertainty of one run of the level (the GCI of the levels'
+            # means plus the level's spread), which is what a case of the table is
+            single = pd.to_numeric(r.get(f"u_single_{level}", np.nan), errors="coerce")
+            cases.loc[idx, f"gci_{r.quantity}"] = single if np.isfinite(single) else r[f"gci_{level}"]
         cases.loc[idx, "gci_scene"] = scene
     return cases
 
