@@ -81,7 +81,7 @@ class PocketTracker:
         labelling, ``overlap[c, s]`` the part that was the live pocket ``slots[s]``."""
         n, m = len(volume), len(slots)
         # Python lists: a labelling has a few regions and pockets, fewer than a numpy call's own
-        # cost pays for (the sums add as numpy's would, so the result is the same to the bit).
+        # cost pays for (the sums stay numpy's: over many regions it adds pairwise, not left to right).
         overlap = np.asarray(overlap, dtype=float).reshape(n, m)
         vols = np.asarray(volume, dtype=float).tolist()
         atm = np.asarray(atmosphere, dtype=bool).tolist()
@@ -89,10 +89,7 @@ class PocketTracker:
         ov = overlap.tolist()
         ids = [0 if a else -1 for a in atm]
         pressure = [0.0] * n
-        if m <= 2:
-            was_air = [f + sum(row) for f, row in zip(from_atms, ov)]
-        else:
-            was_air = (np.asarray(from_atm, dtype=float) + overlap.sum(axis=1)).tolist()
+        was_air = (np.asarray(from_atm, dtype=float) + overlap.sum(axis=1)).tolist()
         vapour = [not a and w < VAPOUR_SHARE * v for a, w, v in zip(atm, was_air, vols)]
         # A region too small to hold air keeps none: its part of a pocket's air stays with the rest of the
         # pocket (the regions that can hold it, and the atmosphere's part, which is vented).
@@ -103,7 +100,6 @@ class PocketTracker:
         # each live pocket's volume at the last labelling, as found now: its air is shared over the
         # regions that hold it; a part that went into cavitation voids takes its share with it (lost)
         # unless it is the smaller part (a sliver), whose air the rest keeps
-        # (numpy's sums: over many regions of one pocket it adds pairwise, not left to right)
         into_holding = overlap[np.array(holds, dtype=bool)].sum(axis=0).tolist()
         into_vapour = overlap[np.array(vapour, dtype=bool)].sum(axis=0).tolist()
         totals = [h if v < h else h + v for h, v in zip(into_holding, into_vapour)]

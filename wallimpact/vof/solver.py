@@ -103,9 +103,8 @@ MIN_PARALLEL_CELLS = 10_000
 # the pocket's (kernels.equation_of_state), and a pressure held for 4 steps lags the surface's by
 # about the acoustic time of a cell: the surface then tears in the suction phase (the two-pocket
 # oscillation's expanding pocket swung erratically with 4, follows the adiabat with 2 and 1).
-# Labelling costs ~0.35-0.45 ms on the paper scene's 0.01 m grid at alpha = +45 deg, 2 m/s (0.2
-# labelling, 0.11 writing the pockets back, 0.14 the tracker and this driver; one thread), so every
-# 2 steps 7-8% of a step, 9% at 6 m/s (bench/bench_air.py, docs/performance.md).
+# Labelling every 2 steps costs 7-8% of a step on the paper scene's 0.01 m grid at alpha = +45 deg,
+# 2 m/s, 9% at 6 m/s (one thread; bench/bench_air.py, docs/performance.md).
 AIR_EVERY = 2
 # A void region of fewer cells than this (a bubble less than 4 cells across) holds no air: the PLIC
 # interface cannot resolve it, and its volume changes by large fractions from step to step, so an
