@@ -22,9 +22,12 @@ run: $(STAMP)
 ## The main job: the paper's 114 cases (Table 1, Figure 7) at the default resolution (about 45 min
 ## on 2 cores; Figure 7's error bars: the GCI of the impact-stage study, results/impact_stage).
 GCI := results/impact_stage/gci.csv
-## With trapped air: the error bars of each solver's cases from its own air study (make air-study).
+## With trapped air: the error bars of each solver's cases from its own air study (make air-study);
+## at +25 deg, the nearest study scene of +5 to +30 deg, from the replicated ladder (make
+## air-study-replicas: the uncertainty of one run, the GCI of the levels' means plus their spread).
 AIR_GCI := --uncertainty results/air_study/gci.csv --uncertainty results/air_study_sph/gci.csv \
-	--uncertainty results/air_study_sph_fine/gci.csv
+	--uncertainty results/air_study_sph_fine/gci.csv --uncertainty results/air_study_sph_replicas/gci.csv \
+	--uncertainty results/air_study_vof_replicas/gci.csv
 table1: $(STAMP)
 	$(BIN)/wallimpact sweep configs/table1.yaml --out results --uncertainty $(GCI)
 
