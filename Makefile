@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run table1 table1-air table1-with-air table1-vof-paper table1-vof-split vof-cfl-spread table1-paper study impact-study air-study air-study-replicas figures docs test test-slow bench lint clean
+.PHONY: install run table1 table1-air table1-with-air table1-vof-paper table1-vof-split vof-cfl-spread table1-paper study impact-study air-study air-study-replicas air-scale figures docs test test-slow bench lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -88,6 +88,15 @@ air-study: $(STAMP)
 air-study-replicas: $(STAMP)
 	$(BIN)/wallimpact study configs/air_study_sph_replicas.yaml --out results
 	$(BIN)/wallimpact study configs/air_study_vof_replicas.yaml --out results
+
+## The trapped air's scale and thermodynamics at +25/+35/+45 deg (after make table1-air): the scene
+## 10 times larger by Froude similarity (air.p_atm / 10) and isothermal air (air.gamma = 1), both
+## solvers, each compared case by case with make table1-air's (about 20 min each on 2 cores).
+air-scale: $(STAMP)
+	$(BIN)/wallimpact sweep configs/air_prototype10.yaml --out results
+	$(BIN)/wallimpact sweep configs/air_isothermal.yaml --out results
+	$(BIN)/wallimpact compare results/table1_air results/air_prototype10
+	$(BIN)/wallimpact compare results/table1_air results/air_isothermal
 
 ## The paper's Figures 5 and 6: pressure fields of both solvers at v0 = 2 m/s, alpha = +-45 deg.
 FRAME_TIMES ?= 0.02,0.05,0.1,0.2
