@@ -35,6 +35,25 @@ def test_oscillatory_convergence_falls_back_to_order_one_and_safety_three():
     assert res.gci_fine == pytest.approx(3.0 * 0.1 / 1.0 / (2.0 - 1.0))
 
 
+@pytest.mark.parametrize("p_true", [1.0, 2.0])
+def test_divergence_is_not_read_as_convergence(p_true):
+    # phi(h) = phi0 + C h^-p: the differences grow as the grid is refined.  |ln|e32/e21|| is the
+    # same as for h^p convergence, so only the ratio's size tells them apart (Stern et al. 2001:
+    # R = e21/e32 > 1 is divergence); the index falls back to order 1 and Fs = 3 on the finest pair.
+    h = (0.01, 0.02, 0.04)
+    phi = tuple(100.0 + 1e-3 * x ** -p_true for x in h)
+    res = gci(h, phi)
+    assert res.convergence == "divergent" and res.safety_factor == 3.0 and res.order_used == 1.0
+    assert res.gci_fine == pytest.approx(3.0 * abs(phi[0] - phi[1]) / phi[0], rel=1e-12)
+    # the same differences in converging order stay a credible monotone estimate
+    assert gci(h, phi[::-1]).convergence == "monotone"
+
+
+def test_a_stalled_coarse_pair_is_divergence():
+    res = gci((0.01, 0.02, 0.04), (1.2, 1.0, 1.0))  # e32 = 0, e21 != 0
+    assert res.convergence == "divergent" and res.gci_fine == pytest.approx(3.0 * 0.2 / 1.2)
+
+
 def test_an_incredible_order_is_not_trusted():
     res = gci((0.01, 0.02, 0.04), (1.0, 1.0001, 1.1))  # p ~ 10: the fine pair is converged by luck
     assert res.convergence == "not credible order" and res.safety_factor == 3.0

@@ -11,11 +11,16 @@ resolutions h1 < h2 < h3 (fine, medium, coarse; for SPH h is d0, for the VOF sol
   GCI_fine   = Fs |e21/phi1| / (r21^p - 1)     (the uncertainty of phi1)
   GCI_medium = Fs |e32/phi2| / (r32^p - 1)     (the uncertainty of phi2)
 
-with the safety factor Fs = 1.25 when the convergence is monotone (s > 0) and the observed
-order is credible.  Where it is not (oscillatory convergence, s < 0, or p outside
-[P_MIN, P_MAX]) the index is still reported but with Fs = 3 and the order fixed at 1 (the
-formal order of both methods at a free surface and a wall), as Roache recommends for
-two-grid estimates; the row says which case applied, so no number hides its provenance.
+with the safety factor Fs = 1.25 when the convergence is monotone (s > 0), the differences
+shrink with refinement (|e21| < |e32|: the convergence ratio R = e21/e32 of Stern, Wilson,
+Coleman & Paterson 2001, J. Fluids Eng. 123, lies in (0, 1)) and the observed order is
+credible.  Where it is not (oscillatory convergence, s < 0; divergence, |e21| >= |e32|, where
+the absolute value in p's formula would otherwise turn a growing difference into a positive
+order; or p outside [P_MIN, P_MAX]) the index is still reported but with Fs = 3 and the order
+fixed at 1 (the formal order of both methods at a free surface and a wall), as Roache
+recommends for two-grid estimates; the row says which case applied (``convergence``:
+monotone, oscillatory, divergent, not credible order, converged), so no number hides its
+provenance.
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ class GCI:
     order: float  # observed order p (nan when undefined)
     order_used: float
     safety_factor: float
-    convergence: str  # monotone | oscillatory | converged | not credible order
+    convergence: str  # monotone | oscillatory | divergent | converged | not credible order
     phi_extrapolated: float
     gci_fine: float  # relative uncertainty of phi[0]
     gci_medium: float  # relative uncertainty of phi[1]
@@ -75,11 +80,12 @@ def gci(h, phi) -> GCI:
     p, s = observed_order(h, phi)
     if f2 == f1 and f3 == f2:
         return GCI(h, phi, math.nan, math.nan, FS_CONVERGED, "converged", f1, 0.0, 0.0)
-    if s > 0 and math.isfinite(p) and P_MIN <= p <= P_MAX:
+    shrinking = abs(f2 - f1) < abs(f3 - f2)  # |e21| < |e32|
+    if s > 0 and shrinking and math.isfinite(p) and P_MIN <= p <= P_MAX:
         used, fs, kind = p, FS_CONVERGED, "monotone"
     else:
         used, fs = 1.0, FS_FALLBACK
-        kind = "oscillatory" if s < 0 else "not credible order"
+        kind = "oscillatory" if s < 0 else ("divergent" if not shrinking else "not credible order")
     a21, a32 = r21 ** used, r32 ** used
     ext = (a21 * f1 - f2) / (a21 - 1.0)
     g_fine = fs * abs((f1 - f2) / f1) / (a21 - 1.0) if f1 != 0 else math.inf
