@@ -2,8 +2,8 @@
 # the ladder d0 = 0.01 / 0.005 / 0.0025 m (wallimpact study configs/air_study_sph_vfine.yaml;
 # docs/trapped-air.md), where configs/air_study_sph_replicas.yaml found the level means of 0.01 and
 # 0.005 m apart by more than their runs' spread.  Otherwise that study's settings, so its 0.01 and
-# 0.005 m runs are the same discretisation.  About 1.5 h on 2 cores (the 0.0025 m run: 320,000
-# particles).
+# 0.005 m runs are the same discretisation.  About 2 h on 2 cores (the 0.0025 m run: 320,000
+# particles, 1.9 h of one core).
 name: air_study_sph_vfine
 solver: sph
 fidelity: fast
