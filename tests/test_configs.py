@@ -23,11 +23,11 @@ def test_shipped_config_expands(path):
         name, cases = sweep.expand(tree)
         assert len({c.id for c in cases}) == len(cases)  # no two cases of one id
     else:
-        name, cases = C.resolve(tree).name, [None]
+        C.resolve(tree)  # one case: it validates
+        return
     assert cases
     # the output folder is the config's name; a file named after another config would write into its folder
-    if "study" in tree or "sweep" in tree:
-        assert name == path.stem, f"{path.name}: name {name!r} differs from the file's stem"
+    assert name == path.stem, f"{path.name}: name {name!r} differs from the file's stem"
 
 
 def test_every_config_the_makefile_runs_is_shipped():

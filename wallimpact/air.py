@@ -85,11 +85,12 @@ class PocketTracker:
         overlap = np.asarray(overlap, dtype=float).reshape(n, m)
         vols = np.asarray(volume, dtype=float).tolist()
         atm = np.asarray(atmosphere, dtype=bool).tolist()
-        from_atms = np.asarray(from_atm, dtype=float).tolist()
+        from_atm = np.asarray(from_atm, dtype=float)
+        from_atms = from_atm.tolist()
         ov = overlap.tolist()
         ids = [0 if a else -1 for a in atm]
         pressure = [0.0] * n
-        was_air = (np.asarray(from_atm, dtype=float) + overlap.sum(axis=1)).tolist()
+        was_air = (from_atm + overlap.sum(axis=1)).tolist()
         vapour = [not a and w < VAPOUR_SHARE * v for a, w, v in zip(atm, was_air, vols)]
         # A region too small to hold air keeps none: its part of a pocket's air stays with the rest of the
         # pocket (the regions that can hold it, and the atmosphere's part, which is vented).
