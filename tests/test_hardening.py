@@ -54,10 +54,12 @@ def _wait_for(predicate, timeout=120.0):
 
 
 # --- interrupts and kills ---------------------------------------------------------------------
-@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_a_signal_stops_a_run_between_steps_and_writes_nothing(tmp_path, sig, code):
+@pytest.mark.parametrize("sig, code, checkpoint", [(signal.SIGINT, 130, True), (signal.SIGTERM, 143, True),
+                                                   (signal.SIGTERM, 143, False)])
+def test_a_signal_stops_a_run_between_steps_and_writes_only_its_checkpoint(tmp_path, sig, code, checkpoint):
     out = tmp_path / "out"
-    proc = _start(["run", "--out", out, *LONG], tmp_path)
+    proc = _start(["run", "--out", out, *LONG, *([] if checkpoint else ["--set", "run.checkpoint_every=0"])],
+                  tmp_path)
     assert _wait_for(lambda: list(out.glob(".*.tmp-*")))  # stepping: the temporary file is open
     time.sleep(1.0)
     proc.send_signal(sig)
@@ -65,8 +67,42 @@ def test_a_signal_stops_a_run_between_steps_and_writes_nothing(tmp_path, sig, co
     assert proc.returncode == code
     last = [ln for ln in err.splitlines() if ln.strip()][-1]
     assert last.startswith(f"error: interrupted ({signal.Signals(sig).name}) at t = ") and ", step " in last
-    assert last.endswith("; nothing written") and "Traceback" not in err and "SystemError" not in err
-    assert not list(out.iterdir())  # no result, no temporary file
+    assert "Traceback" not in err and "SystemError" not in err
+    if checkpoint:  # no result, no temporary file: the restart file only
+        ckpt = out / "wall_impact_sph_a+0_v2.ckpt"
+        assert last.endswith(f"; no result written; checkpoint {ckpt}: the same command goes on from it")
+        assert list(out.iterdir()) == [ckpt]
+    else:
+        assert last.endswith("; nothing written") and not list(out.iterdir())
+
+
+def test_an_interrupted_run_goes_on_from_its_checkpoint_to_the_uninterrupted_result(tmp_path):
+    """SIGTERM a ~5 s run after a second of stepping; the same command (on the same single
+    thread) resumes it, says so, removes the checkpoint and writes the result an uninterrupted
+    run writes, to the bit (its datasets' checksum)."""
+    args = ["--fidelity", "smoke", "--set", "run.t_end=1", "--set", "scene.length=1", "--threads", "1"]
+    out = tmp_path / "out"
+    proc = _start(["run", "--out", out, *args], tmp_path)
+    assert _wait_for(lambda: list(out.glob(".*.tmp-*")))
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=30)
+    assert proc.returncode == 143 and len(list(out.glob("*.ckpt"))) == 1
+    code, shown = _cli("show", out / "wall_impact_sph_a+0_v2.ckpt")
+    assert code == 0 and "checkpoint of sph on wall_impact (angle +0 deg, v0 2 m/s)" in shown
+    assert "written on 1 thread(s)" in shown and "this code can go on from it" in shown
+    code, output = _cli("run", "--out", out, *args)
+    assert code == 0, output
+    assert "resuming from checkpoint wall_impact_sph_a+0_v2.ckpt at t = " in output
+    assert "round-off" not in output  # the same thread count: no caveat
+    assert not list(out.glob("*.ckpt"))
+    code, fresh_out = _cli("run", "--out", tmp_path / "fresh", *args)
+    assert code == 0 and "resuming" not in fresh_out
+    name = "wall_impact_sph_a+0_v2.h5"
+    with h5py.File(out / name) as a, h5py.File(tmp_path / "fresh" / name) as b:
+        assert a.attrs["n_resumes"] == 1 and 0 < a.attrs["resumed_from_s"] < 1 and b.attrs["n_resumes"] == 0
+        assert a.attrs["data_sha256"] == b.attrs["data_sha256"]
+        assert a.attrs["n_steps"] == b.attrs["n_steps"]
 
 
 def test_a_killed_run_leaves_a_temporary_file_the_next_run_removes(tmp_path):
@@ -120,6 +156,7 @@ def test_ctrl_c_stops_a_sweep_and_its_workers_and_counts_the_complete_cases(tmp_
     assert last == "error: sweep interrupted (SIGINT): 0 of 4 cases complete; run the same command again to resume"
     assert _wait_for(lambda: not any(_alive(p) for p in workers), timeout=5)
     assert not list(cases.glob(".*.tmp-*"))
+    assert len(list(cases.glob("*.ckpt"))) == 2  # each running case stopped on its checkpoint
 
 
 def test_workers_of_a_killed_sweep_do_not_outlive_it(tmp_path):

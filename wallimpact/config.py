@@ -70,6 +70,8 @@ STRUCTURED_DOC = {
 
 SOLVERS = _solvers.NAMES
 GUARD_KEYS = ("max_density_error", "max_steps")
+# run keys a complete result does not depend on: left out of a case's hash (with the guards)
+RUN_ONLY_KEYS = GUARD_KEYS + ("checkpoint_every",)
 
 # Fidelity presets: resolution, sound speed and sampling named together.  Each is a set of
 # dotted keys applied on top of the defaults and below everything the user gives explicitly.
@@ -213,6 +215,9 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         Field("max_density_error", "float", 0.2, "Blow-up guard: max |rho/rho0 - 1| before the run is stopped.",
               "", 0.0, 1.0, lo_open=True),
         Field("max_steps", "int", 50_000_000, "Hard cap on the number of time steps.", "", 1, 10**10),
+        Field("checkpoint_every", "float", 600.0, "Wall-clock interval of the case's restart file, <case>.ckpt "
+              "beside its result, also written when the run is interrupted; a run of the same case and code "
+              "that finds one goes on from it (0: no restart file).", "s", 0.0, 1.0e6),
         Field("stop_fraction", "float", 0.0, "End-time rule: stop before run.t_end once the "
               "quasi-static wall force (running median over probes.qs_window) has stayed below this "
               "fraction of its maximum for run.stop_hold seconds (0: always run to run.t_end).", "",
@@ -307,12 +312,12 @@ class Config:
 
         The section of the solver that does not run is left out (changing a VOF setting does
         not invalidate an SPH result), so are the blow-up guards (raising
-        run.max_density_error reruns only the cases it stopped), and derived defaults are
+        run.max_density_error reruns only the cases it stopped) and run.checkpoint_every, and derived defaults are
         filled in first (a null probes.spacing is sph.d0), so equal results have equal hashes.
         """
         tree = self.as_dict()
         tree.pop("fidelity", None)  # a preset's name: its values are in the tree
-        for guard in GUARD_KEYS:  # they only stop a run: a complete result does not depend on them
+        for guard in RUN_ONLY_KEYS:  # they stop or checkpoint a run: a complete result does not depend on them
             tree["run"].pop(guard, None)
         tree["probes"]["spacing"] = _solvers.probe_spacing(tree)
         for (section, key), neutral in HASH_NEUTRAL.items():

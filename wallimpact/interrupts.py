@@ -25,6 +25,7 @@ class Interrupted(BaseException):
 
     def __init__(self, signum: int, time: float | None = None, step: int | None = None):
         self.signum, self.time, self.step = signum, time, step
+        self.checkpoint = None  # the restart file written on the way out, if any (wallimpact.checkpoint)
         where = f" at t = {time:.6g} s, step {step}" if time is not None else ""
         super().__init__(f"interrupted ({signal_name(signum)}){where}")
 
@@ -45,7 +46,8 @@ def pending() -> int | None:
     return _pending
 
 
-def _record(signum, frame):
+def record_signal(signum, frame):
+    """The handler: record the signal (a second one while the first is being honoured raises)."""
     global _pending
     if _pending is not None:  # a second request while the first is being honoured: stop now
         raise Interrupted(signum)
@@ -59,7 +61,7 @@ def deferred(signals=HANDLED):
     old = {}
     try:
         for s in signals:
-            old[s] = signal.signal(s, _record)
+            old[s] = signal.signal(s, record_signal)
     except ValueError:  # not the main thread: signals cannot be handled here
         for s, h in old.items():
             signal.signal(s, h)

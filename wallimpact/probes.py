@@ -65,6 +65,8 @@ def build_probes(scene: Scene, spacing: float, dry_fraction: float = 0.1) -> Pro
 class WallRecorder:
     """Accumulates the wall pressure of every step into peaks, force, impulse and intervals."""
 
+    CHECKPOINT_STATIC = ("probes",)
+
     def __init__(self, probes: ProbeSet, sample_dt: float, t_end: float):
         self.probes = probes
         self.sample_dt = sample_dt

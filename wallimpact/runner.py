@@ -8,13 +8,15 @@ pieces into it and writes the result.  Tests and benchmarks build their solvers 
 
 from __future__ import annotations
 
+import logging
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
 
+from . import checkpoint, solvers
 from . import scene as scene_mod
-from . import solvers
 from .config import Config
 from .end_time import StopRule
 from .files import read_attrs, remove_stale_temporaries
@@ -119,7 +121,8 @@ class DiagnosticsLog:
         d = sim.solver.diagnostics()
         d.update(time=t, dt=dt)
         for key, series in self.values.items():
-            series.append(d[key])
+            value = d[key]
+            series.append(value.item() if isinstance(value, np.generic) else value)  # plain numbers
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v) for k, v in self.values.items()}
@@ -129,16 +132,21 @@ class AirLog:
     """The live air pockets (id, volume, gauge pressure) at every sample interval (a callback)."""
 
     def __init__(self):
-        self.rows: list[tuple[float, int, float, float]] = []
+        self.time: list[float] = []
+        self.pocket_id: list[int] = []
+        self.volume: list[float] = []
+        self.pressure: list[float] = []
 
     def __call__(self, sim: Simulation, t: float, dt: float) -> None:
         for p in sim.solver.air_pockets():
-            self.rows.append((t, p.id, p.volume, p.pressure))
+            self.time.append(float(t))
+            self.pocket_id.append(int(p.id))
+            self.volume.append(float(p.volume))
+            self.pressure.append(float(p.pressure))
 
     def arrays(self, tracker) -> dict[str, np.ndarray]:
-        rec = np.array(self.rows, dtype=float).reshape(-1, 4)
-        out = {"time": rec[:, 0], "record_pocket_id": rec[:, 1].astype(np.int64), "volume": rec[:, 2],
-               "pressure": rec[:, 3]}
+        out = {"time": np.array(self.time, dtype=float), "record_pocket_id": np.array(self.pocket_id, dtype=np.int64),
+               "volume": np.array(self.volume, dtype=float), "pressure": np.array(self.pressure, dtype=float)}
         out.update(tracker.table())
         return out
 
@@ -188,45 +196,130 @@ def make_simulation(config: Config, solver, recorder: WallRecorder | None = None
     return sim
 
 
+def checkpoint_parts(solver, recorder: WallRecorder, diagnostics: DiagnosticsLog, air_log: AirLog,
+                     sim: Simulation) -> dict:
+    """What a case's checkpoint holds: every object the run loop carries from step to step."""
+    parts = {"solver": solver, "recorder": recorder, "diagnostics": diagnostics, "air_log": air_log}
+    for cb in sim.callbacks:
+        parts[f"schedule {cb.name}"] = cb.schedule
+    for criterion in sim.stop_criteria:
+        parts[f"stop {criterion.name}"] = criterion
+    return parts
+
+
+class _Case:
+    """The pieces of one case's run, wired together (see :func:`run_case`)."""
+
+    def __init__(self, config: Config, path: Path | None, progress: bool | None):
+        self.scene, self.probes, self.solver = build_case(config)
+        run = config.run
+        self.recorder = WallRecorder(self.probes, run.sample_dt, run.t_end)
+        self.writer = CaseWriter(path) if path is not None else None
+        self.bar = Progress(run.t_end, enabled=progress)
+        self.sim = make_simulation(config, self.solver, self.recorder, progress=self.bar)
+        self.diagnostics = DiagnosticsLog()
+        self.sim.add_callback(self.diagnostics, TimeInterval(run.sample_dt), name="diagnostics")
+        self.tracker = getattr(self.solver, "air", None)
+        self.air_log = AirLog()
+        if self.tracker is not None:
+            self.sim.add_callback(self.air_log, TimeInterval(run.sample_dt), name="air")
+        writer = self.writer
+        if writer is not None and run.snapshot_dt > 0:
+            self.sim.add_callback(lambda s, t, dt: writer.write_snapshot(t, s.solver.snapshot()),
+                                  TimeInterval(run.snapshot_dt), name="snapshots")
+
+    def parts(self) -> dict:
+        return checkpoint_parts(self.solver, self.recorder, self.diagnostics, self.air_log, self.sim)
+
+    def abort(self) -> None:
+        self.bar.close()
+        if self.writer is not None:
+            self.writer.abort()
+
+
+def _resume(case: _Case, config: Config, ckpt: Path) -> dict:
+    """Restore ``case`` from the checkpoint ``ckpt``: its attributes; CheckpointError if it cannot."""
+    attrs = checkpoint.check(ckpt, config.hash())
+    checkpoint.restore_into(case.parts(), ckpt)
+    if case.solver.time != attrs["time"] or case.solver.n_steps != attrs["n_steps"]:
+        raise checkpoint.CheckpointError(f"its solver state is not that of t = {attrs['time']} s, step "
+                                         f"{attrs['n_steps']}")
+    if case.writer is not None:
+        case.writer.n_snapshots = checkpoint.restore_snapshots(ckpt, case.writer.file)
+    return attrs
+
+
 def run_case(config: Config, out_dir: str | Path | None = "results/runs", progress: bool | None = None,
-             path: str | Path | None = None) -> dict:
+             path: str | Path | None = None, resume: bool = True, notify=None) -> dict:
     """Run one case to run.t_end (or the end-time rule); write its HDF5 file (unless out_dir and
     path are None).
 
+    With an output file and run.checkpoint_every > 0 the run writes its restart file
+    (:mod:`wallimpact.checkpoint`) beside it every run.checkpoint_every seconds of wall-clock time
+    and when interrupted, and removes it once the result is in place; unless ``resume`` is false,
+    a run that finds one of this case and code goes on from it (``notify(line)`` says so, and why
+    one is not used; by default the lines are logged).
+
     Returns the summary dict (docs/hdf5-layout.md).  Raises SimulationError on a numerical
-    failure and Interrupted on a signal; in either case no file is left under the output name.
+    failure and Interrupted on a signal; in either case no file is left under the output name
+    (a checkpoint may be: the same call resumes from it).
     """
+    notify = notify or logging.getLogger("wallimpact.run").info
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    scene, probes, solver = build_case(config)
     run = config.run
-    recorder = WallRecorder(probes, run.sample_dt, run.t_end)
     if path is None and out_dir is not None:
         path = output_path(config, out_dir)
     if path is not None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        remove_stale_temporaries(Path(path).parent)  # of runs killed before they could clean up
-    writer = CaseWriter(path) if path is not None else None
-    bar = Progress(run.t_end, enabled=progress)
-    sim = make_simulation(config, solver, recorder, progress=bar)
-    diagnostics = DiagnosticsLog()
-    sim.add_callback(diagnostics, TimeInterval(run.sample_dt), name="diagnostics")
-    tracker = getattr(solver, "air", None)
-    air_log = AirLog()
-    if tracker is not None:
-        sim.add_callback(air_log, TimeInterval(run.sample_dt), name="air")
-    if writer is not None and run.snapshot_dt > 0:
-        sim.add_callback(lambda s, t, dt: writer.write_snapshot(t, s.solver.snapshot()),
-                         TimeInterval(run.snapshot_dt), name="snapshots")
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        remove_stale_temporaries(path.parent)  # of runs killed before they could clean up
+    case = _Case(config, path, progress)
+    ckpt = checkpoint.checkpoint_path(path) if path is not None and run.checkpoint_every > 0 else None
+    before = {"wall_time_s": 0.0, "cpu_time_s": 0.0, "n_resumes": 0}
+    resumed_at = None
+    if ckpt is not None and ckpt.exists():
+        if not resume:
+            ckpt.unlink(missing_ok=True)
+        else:
+            try:
+                attrs = _resume(case, config, ckpt)
+            except checkpoint.CheckpointError as exc:
+                notify(f"checkpoint {ckpt.name} not used ({exc}); starting from t = 0")
+                case.abort()
+                case = _Case(config, path, progress)  # the restore may have begun: build the case afresh
+            else:
+                before = {k: float(attrs[k]) for k in ("wall_time_s", "cpu_time_s")}
+                before["n_resumes"] = int(attrs["n_resumes"]) + 1
+                resumed_at = float(attrs["time"])
+                threads = numba.get_num_threads()
+                note = "" if int(attrs["numba_threads"]) == threads else \
+                    (f"; written on {int(attrs['numba_threads'])} thread(s), resumed on {threads}: the result agrees "
+                     "with an uninterrupted run's to round-off, not to the bit")
+                notify(f"resuming from checkpoint {ckpt.name} at t = {resumed_at:.6g} s, step {attrs['n_steps']}"
+                       f" ({before['wall_time_s']:.0f} s of wall time so far){note}")
+    solver, sim = case.solver, case.sim
+    if ckpt is not None:
+        def attrs_now() -> dict:
+            return {"config_hash": config.hash(), "time": solver.time, "n_steps": solver.n_steps,
+                    "numba_threads": numba.get_num_threads(), "n_resumes": before["n_resumes"],
+                    "wall_time_s": before["wall_time_s"] + time.perf_counter() - wall0,
+                    "cpu_time_s": before["cpu_time_s"] + time.process_time() - cpu0,
+                    "config_yaml": config.to_yaml()}
+        sim.checkpointer = checkpoint.Checkpointer(ckpt, run.checkpoint_every, case.parts, attrs_now,
+                                                   lambda: case.writer.file if case.writer is not None else None,
+                                                   notify)
+        sim.checkpointer.current = resumed_at is not None
     try:
         sim.run()
     except BaseException:
-        bar.close()
-        if writer is not None:
-            writer.abort()
+        case.abort()
         raise
+    scene, probes, recorder, writer, bar = case.scene, case.probes, case.recorder, case.writer, case.bar
+    diagnostics, tracker, air_log = case.diagnostics, case.tracker, case.air_log
     bar.close()
     result = recorder.result(config.probes.qs_window)
-    wall_time, cpu_time = time.perf_counter() - wall0, time.process_time() - cpu0
+    wall_time = before["wall_time_s"] + time.perf_counter() - wall0
+    cpu_time = before["cpu_time_s"] + time.process_time() - cpu0
     diag = diagnostics.values
     summary = {
         "solver": config.solver,
@@ -244,6 +337,8 @@ def run_case(config: Config, out_dir: str | Path | None = "results/runs", progre
         "stopped_by": sim.stopped_by,
         "wall_time_s": wall_time,
         "cpu_time_s": cpu_time,
+        "n_resumes": before["n_resumes"],
+        **({"resumed_from_s": resumed_at} if resumed_at is not None else {}),
         "mass_relative_change": (diag["mass"][-1] - diag["mass"][0]) / diag["mass"][0],
         "max_density_error": float(max(diag["max_density_error"])),
         "escaped_mass_fraction": float(diag["escaped_mass_fraction"][-1]),
@@ -275,5 +370,7 @@ def run_case(config: Config, out_dir: str | Path | None = "results/runs", progre
         if xdmf is None:  # no snapshots: a sidecar of an earlier run under this name no longer matches
             Path(path).with_suffix(".xdmf").unlink(missing_ok=True)
         summary["xdmf"] = str(xdmf) if xdmf is not None else None
+    if ckpt is not None:
+        ckpt.unlink(missing_ok=True)  # the result is in place: the restart file has served
     summary["scene_decisions"] = scene.describe()
     return summary

@@ -4,6 +4,10 @@ After Oceananigans' ``Simulation``: the solver is the physics (it takes a step o
 length and reports its state); the simulation decides how long each step is, what happens
 between steps and when to stop.  Each iteration:
 
+0. a checkpoint (:mod:`wallimpact.checkpoint`), when one is attached and due, or when an
+   interrupt has been received; then an interrupt received since the last step stops the run
+   (:mod:`wallimpact.interrupts`).  The checkpoint is the state at the top of an iteration, so a
+   run resumed from it takes the very steps, calls the very callbacks, of the run it continues;
 1. the time step: the solver's stable step, cut to land on ``t_end``; a step that is not finite
    or collapses below 1e-14 s stops the run (a SimulationError naming the time and step);
 2. the stop criteria (``t_end``, then the added ones, e.g. the end-time rule); the first that
@@ -11,8 +15,7 @@ between steps and when to stop.  Each iteration:
 3. the callbacks whose schedule is due (every step, or every interval of simulated time), in the
    order they were added, with the state at time t and the step about to be taken; at the
    last state every callback with ``at_end`` is called once more;
-4. an interrupt received since the last step (:mod:`wallimpact.interrupts`) stops the run;
-   so does ``max_steps``;
+4. ``max_steps`` stops the run;
 5. the step, then the one blow-up check of the run: non-finite elements, or the liquid's
    density error above ``max_density_error``, stop the run with the time, the step, the
    cause and what to change.
@@ -79,7 +82,7 @@ class Simulation:
     """Runs a solver (see :class:`wallimpact.solvers.Solver`) from its current time to ``t_end``."""
 
     def __init__(self, solver, t_end: float, max_steps: int = 50_000_000, max_density_error: float = 0.2,
-                 stability_hint: str = "", progress=None):
+                 stability_hint: str = "", progress=None, checkpointer=None):
         self.solver = solver
         self.t_end = t_end
         self.max_steps = max_steps
@@ -89,6 +92,7 @@ class Simulation:
         self.callbacks: list[Callback] = []
         self.stop_criteria: list = []
         self.stopped_by: str | None = None
+        self.checkpointer = checkpointer  # wallimpact.checkpoint.Checkpointer, or None
 
     def add_callback(self, func, schedule=None, at_end: bool = True, name: str = "") -> Callback:
         cb = Callback(func, schedule or EveryStep(), at_end, name or getattr(func, "__name__", ""))
@@ -106,9 +110,12 @@ class Simulation:
 
     def run(self) -> "Simulation":
         solver = self.solver
+        first_step = solver.n_steps
         while True:
             t = solver.time
             done = t >= self.t_end * (1 - 1e-12)
+            if not done:
+                self._checkpoint_and_interrupts(t, solver.n_steps > first_step)
             if done:
                 self.stopped_by = self.stopped_by or "run.t_end"
             dt = 0.0 if done else min(solver.stable_dt(), self.t_end - t)
@@ -126,7 +133,6 @@ class Simulation:
                     cb.schedule.fired()
             if done:
                 break
-            interrupts.check(t, solver.n_steps)
             if solver.n_steps >= self.max_steps:
                 raise SimulationError(t, solver.n_steps, f"run.max_steps = {self.max_steps} reached before "
                                       f"run.t_end = {self.t_end:g} s", "raise run.max_steps or lower run.t_end")
@@ -135,6 +141,21 @@ class Simulation:
             if self.progress is not None:
                 self.progress.update(solver.time, solver.n_steps)
         return self
+
+    def _checkpoint_and_interrupts(self, t: float, stepped: bool) -> None:
+        """Write the checkpoint when it is due, or when an interrupt is pending (and this run has
+        taken a step: there is something to keep); then honour the interrupt."""
+        ck = self.checkpointer
+        pending = interrupts.pending() is not None
+        if ck is not None and stepped and (pending or ck.due()):
+            ck.save()
+        try:
+            interrupts.check(t, self.solver.n_steps)
+        except interrupts.Interrupted as exc:
+            # the checkpoint this run wrote or resumed from (a disk that refused the last one leaves
+            # the one before), if any
+            exc.checkpoint = ck.path if ck is not None and ck.current else None
+            raise
 
     def check_health(self) -> None:
         """The blow-up check: raises SimulationError when the state is not finite or too compressed."""

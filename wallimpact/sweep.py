@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import interrupts
+from .checkpoint import checkpoint_path
 from .config import Config, ConfigError, _set_dotted, resolve
 from .files import remove_stale_temporaries, write_json
 from .output import verify
@@ -120,9 +121,10 @@ def run_one(config_tree: dict, path: str, threads: int | None = None, force: boo
         if not force and is_complete(Path(path), cfg.hash()):  # another sweep process finished it meanwhile
             from .output import read_summary
             return {"status": "complete", "summary": read_summary(path), "wall_time_s": 0.0, "skipped": True}
-        summary = run_case(cfg, out_dir=None, path=path, progress=False)
+        notes: list[str] = []
+        summary = run_case(cfg, out_dir=None, path=path, progress=False, resume=not force, notify=notes.append)
         summary.pop("scene_decisions", None)
-        return {"status": "complete", "summary": summary, "wall_time_s": time.perf_counter() - t0}
+        return {"status": "complete", "summary": summary, "wall_time_s": time.perf_counter() - t0, "notes": notes}
     except SimulationError as exc:
         return {"status": "failed", "error": str(exc), "wall_time_s": time.perf_counter() - t0}
     except Exception as exc:  # noqa: BLE001 - one failing case must not stop the sweep
@@ -137,6 +139,9 @@ def _worker_init(threads: int, parent: int):
     import threading
     os.environ["NUMBA_NUM_THREADS"] = str(threads)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # SIGTERM (the parent stopping the sweep) is a request the run loop honours between two steps:
+    # the running case writes its checkpoint and stops (a second SIGTERM stops it at once)
+    signal.signal(signal.SIGTERM, interrupts.record_signal)
     try:  # Linux: the kernel sends SIGTERM when the parent dies
         import ctypes
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
@@ -267,8 +272,9 @@ def run_cases(name: str, cases: list[Case], out: str | Path = "results", jobs: i
     they are, and the status counts them as complete or not run.
 
     One sweep at a time writes into a folder (:func:`directory_lock`).  An interrupt
-    (:mod:`wallimpact.interrupts`) stops the sweep within a second or so: running cases are
-    abandoned, the workers are stopped, and Interrupted is raised with the status attached.
+    (:mod:`wallimpact.interrupts`) stops the sweep within a second or so: the workers are
+    stopped, each running case writing its checkpoint first (the next sweep goes on from it;
+    ``force`` starts every case afresh), and Interrupted is raised with the status attached.
     ``prepare(root)`` runs once the folder is locked (the study writes its plan)."""
     selected = {c.id for c in select_cases(cases, only)}
     if checks:
@@ -304,7 +310,9 @@ def _run_cases_locked(name, cases, selected, root, jobs, force, executor, schedu
             skipped.append(case.id)
         else:
             todo.append((case, path))
+    n_resume = 0 if force else sum(checkpoint_path(p).exists() for _, p in todo)
     echo(f"{kind} {name}: {len(cases)} cases, {len(skipped)} already complete, {len(todo)} to run"
+         + (f" ({n_resume} from their checkpoints)" if n_resume else "")
          + (f", {len(not_run)} not selected by --only" if not_run else "")
          + f" ({executor}, {jobs} job(s) x {threads} thread(s))")
     log.write(event="start", name=name, cases=len(cases), skipped=len(skipped), to_run=len(todo), executor=executor,
@@ -314,10 +322,14 @@ def _run_cases_locked(name, cases, selected, root, jobs, force, executor, schedu
 
     def record(case, res):
         results[case.id] = res
+        for line in res.get("notes", ()):
+            echo(f"  case {case.id}: {line}")
         if res["status"] == "complete":
             bar.done += 1
             log.write(event="complete", case=case.id, hash=case.hash, wall_time_s=res["wall_time_s"],
-                      peak_pressure_pa=res["summary"]["peak_pressure_pa"])
+                      peak_pressure_pa=res["summary"]["peak_pressure_pa"],
+                      **({"resumed_from_s": res["summary"]["resumed_from_s"]}
+                         if "resumed_from_s" in res.get("summary", {}) else {}))
         else:
             bar.failed += 1
             log.write(event="failed", case=case.id, hash=case.hash, error=res["error"])
@@ -387,15 +399,18 @@ def _run_local(todo, jobs, threads, record, bar, force=False):
     pool.shutdown(wait=True)
 
 
+STOP_GRACE_S = 10.0  # what a worker gets to write its case's checkpoint (a 320,000-particle SPH case: ~1 s)
+
+
 def _stop_pool(pool) -> None:
-    """Cancel what has not started, stop the workers (SIGTERM, then SIGKILL after 2 s) and wait
-    for them: nothing of the sweep keeps running."""
+    """Cancel what has not started, stop the workers (SIGTERM, on which a running case writes its
+    checkpoint; SIGKILL after STOP_GRACE_S) and wait for them: nothing of the sweep keeps running."""
     workers = list(getattr(pool, "_processes", {}).values())
     pool.shutdown(wait=False, cancel_futures=True)
     for proc in workers:
         if proc.is_alive():
             proc.terminate()
-    deadline = time.monotonic() + 2.0
+    deadline = time.monotonic() + STOP_GRACE_S
     for proc in workers:
         proc.join(max(0.0, deadline - time.monotonic()))
         if proc.is_alive():

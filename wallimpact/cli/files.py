@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import click
+import yaml
 
 from ..config import ConfigError
 from . import main
@@ -102,15 +103,54 @@ def frames_cmd(case_files, times, out_file, animate_file, xlim):
             click.echo(f"wrote {anim}")
 
 
+def _show_checkpoint(path, as_json) -> None:
+    """``show`` of a checkpoint: its case, time, step, wall time so far, and whether it is usable."""
+    from .. import checkpoint
+    from ..config import resolve
+    from ..files import plain
+    try:
+        attrs = checkpoint.read_attrs(path)
+    except checkpoint.CheckpointError as exc:
+        fail(f"{path}: not a usable checkpoint: {exc}", EXIT_BAD_INPUT, as_json)
+    fingerprint = checkpoint.code_fingerprint()
+    usable = attrs.get("code_fingerprint") == fingerprint
+    why = "" if usable else (f"written by other code (wallimpact {attrs.get('wallimpact_version')}, fingerprint "
+                             f"{attrs.get('code_fingerprint')}; this code {fingerprint})")
+    try:
+        tree = yaml.safe_load(attrs.get("config_yaml", "")) or {}
+        config = resolve(tree)
+        what = f"{config.solver} on {config.name}"
+        if config.scene.kind == "wall_impact":
+            what += f" (angle {config.scene.angle_deg:+g} deg, v0 {config.scene.v0:g} m/s)"
+        t_end = config.run.t_end
+    except Exception:  # noqa: BLE001 - a checkpoint of another version's schema: say what is known
+        what, t_end = "a case", float("nan")
+    if as_json:
+        keep = {k: v for k, v in attrs.items() if k not in ("config_yaml", "status")}
+        click.echo(json.dumps({"status": "checkpoint", "usable": usable, "why_not": why, **plain(keep)}))
+        return
+    click.echo(f"{path}: checkpoint of {what}, config hash {attrs.get('config_hash')}")
+    click.echo(f"at t = {float(attrs['time']):.6g} s of {t_end:g} s, step {int(attrs['n_steps'])}, "
+               f"{float(attrs['wall_time_s']):.0f} s of wall time so far ({int(attrs['n_resumes'])} resume(s)), "
+               f"written on {int(attrs['numba_threads'])} thread(s)")
+    click.echo("this code can go on from it: the command that started the run resumes it" if usable
+               else f"not usable by this code: {why}")
+
+
 @main.command()
 @click.argument("case_file", type=click.Path(dir_okay=False, exists=True))
 @click.option("--json", "as_json", is_flag=True, help="Print the stored summary as one JSON object.")
 def show(case_file, as_json):
-    """Print a stored case's summary again (and whether the file is intact).
+    """Print a stored case's summary again (and whether the file is intact); of a checkpoint
+    (<case>.ckpt), where the run stands and whether this code can resume it.
 
     Example:  wallimpact show results/runs/quickstart_sph_a-30_v4.h5
     """
     import h5py
+
+    if str(case_file).endswith(".ckpt"):
+        _show_checkpoint(case_file, as_json)
+        return
 
     from ..files import plain, read_attrs
     from ..output import verify

@@ -40,12 +40,16 @@ from .common import (
 @FIDELITY_OPTION
 @NO_CHECKS_OPTION
 @click.option("--force", is_flag=True, help="The same as --no-checks.")
+@click.option("--fresh", is_flag=True, help="Start from t = 0 even where a checkpoint of this case exists "
+              "(and remove it).")
 @QUIET_OPTION
-def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads, fidelity, no_checks, force):
+def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads, fidelity, no_checks, force, fresh):
     """Run one case and write its wall-pressure history to HDF5.
 
     The cost (steps, elements, time, memory) is printed before the run starts; Ctrl-C stops it
-    between two steps and writes nothing.
+    between two steps and writes no result, only the case's checkpoint (<case>.ckpt beside
+    where its result goes; also written every run.checkpoint_every seconds): the same command
+    goes on from it.
 
     Example:  wallimpact run --angle -30 --v0 4 --fidelity fast
     """
@@ -93,12 +97,15 @@ def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads, fidelit
     progress = None if not quiet() else False
     with interrupts.deferred():
         try:
-            summary = run_case(config, out_dir=None, path=path, progress=progress)
+            summary = run_case(config, out_dir=None, path=path, progress=progress, resume=not fresh,
+                               notify=lambda line: note(f"  {line}"))
         except SimulationError as exc:
             fail(str(exc), EXIT_NUMERICAL, as_json, time_s=exc.time, step=exc.step)
         except interrupts.Interrupted as exc:
             where = f" at t = {exc.time:.6g} s, step {exc.step}" if exc.time is not None else ""
-            fail(f"interrupted ({interrupts.signal_name(exc.signum)}){where}; nothing written", exc.exit_code, as_json,
+            kept = (f"; no result written; checkpoint {exc.checkpoint}: the same command goes on from it"
+                    if exc.checkpoint is not None else "; nothing written")
+            fail(f"interrupted ({interrupts.signal_name(exc.signum)}){where}{kept}", exc.exit_code, as_json,
                  time_s=exc.time, step=exc.step)
     if as_json:
         click.echo(json.dumps({"status": "complete", **summary}, default=str))

@@ -123,6 +123,8 @@ class SPHSolver:
 
     name = "sph"
     element_name = "n_particles"
+    # what the constructor builds from the config and the scene alone (not in a checkpoint)
+    CHECKPOINT_STATIC = ("scene", "probes", "_normal_by_id", "_open_area", "_open_frac", "_closed")
 
     def __init__(self, scene: Scene, fluid: Section, sph: Section, probes: ProbeSet, air: Section | None = None):
         f, s = fluid, sph

@@ -126,6 +126,9 @@ class VOFSolver:
 
     name = "vof"
     element_name = "n_cells"
+    # what the constructor builds from the config and the scene alone (not in a checkpoint)
+    CHECKPOINT_STATIC = ("scene", "probes", "grid", "polygons", "_probe_args", "_air_vol", "_air_open_rows",
+                         "_air_open")
 
     def __init__(self, scene: Scene, fluid: Section, vof: Section, probes: ProbeSet, air: Section | None = None):
         f = fluid

@@ -1,0 +1,242 @@
+"""Restart files (wallimpact.checkpoint): a case interrupted and resumed writes the result of a case
+run straight through, to the bit; a checkpoint that is not this case's, or not this code's, or not
+whole, is not used; the state tree keeps types, values and shared references."""
+
+import math
+import signal
+
+import h5py
+import numpy as np
+import pytest
+
+from wallimpact import checkpoint, interrupts, runner
+from wallimpact import config as C
+from wallimpact.air import Pocket, PocketTracker
+from wallimpact.simulation import EveryStep, TimeInterval
+
+P_ATM = 101325.0
+
+
+def _paper(solver, angle, v0, **vof):
+    tree = {"name": "ck", "solver": solver, "fidelity": "smoke", "scene": {"angle_deg": angle, "v0": v0},
+            "run": {"t_end": 0.12 if solver == "sph" else 0.2, "snapshot_dt": 0.02}}
+    if vof:
+        tree["vof"] = vof
+    return tree
+
+
+def _channel_vof():
+    """The two-pocket channel of test_air, coarse: both pockets sealed from the start."""
+    L, l1, l2, H = 0.5, 0.2, 0.2, 0.1
+    loop = [[-l1, H], [-l1, 0.0], [L + l2, 0.0], [L + l2, H], [-l1, H]]
+    return {"name": "ck", "solver": "vof",
+            "scene": {"kind": "custom", "gravity": 0.0, "fluid": [{"box": [0.0, 0.0, L, H], "velocity": [0.5, 0.0]}],
+                      "walls": [loop], "probes": [[[L + l2, 0.0], [L + l2, H]]]},
+            "fluid": {"c0": 100.0}, "vof": {"dx": 0.02}, "air": {"model": "adiabatic", "p_atm": P_ATM},
+            "run": {"t_end": 0.08, "sample_dt": 5e-4, "snapshot_dt": 0.02}}
+
+
+CASES = {
+    "sph, paper scene +45 deg 6 m/s, air": _paper("sph", 45.0, 6.0),
+    "vof explicit, channel, two pockets": _channel_vof(),
+    "vof split, paper scene +45 deg 2 m/s": _paper("vof", 45.0, 2.0, pressure="split"),
+    "vof implicit, paper scene 0 deg 2 m/s": _paper("vof", 0.0, 2.0, pressure="implicit"),
+}
+
+
+def _interrupt_at(monkeypatch, step):
+    """Make run_case's run loop receive SIGTERM after ``step`` steps (as a signal would arrive)."""
+    original = runner.make_simulation
+
+    def make(*args, **kwargs):
+        sim = original(*args, **kwargs)
+
+        def inject(s, t, dt):
+            if s.solver.n_steps == step:
+                interrupts._pending = signal.SIGTERM
+        sim.add_callback(inject, EveryStep(), name="inject")
+        return sim
+    monkeypatch.setattr(runner, "make_simulation", make)
+
+
+@pytest.mark.parametrize("which", list(CASES))
+def test_an_interrupted_and_resumed_case_writes_the_uninterrupted_result_to_the_bit(which, tmp_path, monkeypatch):
+    cfg = C.resolve(CASES[which])
+    straight = runner.run_case(cfg, path=tmp_path / "a.h5", progress=False)
+    if "air" in which:
+        assert straight["air_pockets_sealed"] >= 1  # the pockets' bookkeeping is part of what resumes
+    half = straight["n_steps"] // 2
+    with monkeypatch.context() as m:
+        _interrupt_at(m, half)
+        with pytest.raises(interrupts.Interrupted) as exc:
+            runner.run_case(cfg, path=tmp_path / "b.h5", progress=False)
+    interrupts._pending = None
+    ckpt = tmp_path / "b.ckpt"
+    assert exc.value.checkpoint == ckpt and exc.value.step == half + 1  # the step under way is taken
+    assert not (tmp_path / "b.h5").exists() and ckpt.exists()
+    notes = []
+    resumed = runner.run_case(cfg, path=tmp_path / "b.h5", progress=False, notify=notes.append)
+    assert len(notes) == 1 and notes[0].startswith("resuming from checkpoint b.ckpt at t = ") \
+        and f"step {half + 1} " in notes[0]
+    assert not ckpt.exists()  # the result is in place
+    assert resumed["n_resumes"] == 1 and 0 < resumed["resumed_from_s"] < resumed["t_end_s"]
+    with h5py.File(tmp_path / "a.h5") as a, h5py.File(tmp_path / "b.h5") as b:
+        assert a.attrs["data_sha256"] == b.attrs["data_sha256"]  # every dataset, snapshots included
+        assert a.attrs["n_snapshots"] == b.attrs["n_snapshots"] >= 3
+    for key, value in straight.items():
+        if key in ("wall_time_s", "cpu_time_s", "timers_s", "output", "xdmf", "file_size_bytes", "n_resumes"):
+            continue
+        if isinstance(value, float) and math.isnan(value):
+            assert math.isnan(resumed[key]), key
+        else:
+            assert resumed[key] == value, key
+
+
+def _interrupted_checkpoint(tmp_path, monkeypatch, tree):
+    cfg = C.resolve(tree)
+    with monkeypatch.context() as m:
+        _interrupt_at(m, 50)
+        with pytest.raises(interrupts.Interrupted):
+            runner.run_case(cfg, path=tmp_path / "c.h5", progress=False)
+    interrupts._pending = None
+    return tmp_path / "c.ckpt"
+
+
+def _tiny():
+    return {"name": "ck", "fidelity": "smoke", "scene": {"length": 0.5}, "run": {"t_end": 0.05}}
+
+
+@pytest.mark.parametrize("spoil, why", [
+    ("config", "of another configuration (hash "),
+    ("code", "written by other code (wallimpact "),
+    ("truncated", "not a readable HDF5 file"),
+])
+def test_a_checkpoint_of_another_case_or_code_or_a_damaged_one_is_not_used(tmp_path, monkeypatch, spoil, why):
+    ckpt = _interrupted_checkpoint(tmp_path, monkeypatch, _tiny())
+    tree = _tiny()
+    if spoil == "config":
+        tree["fluid"] = {"nu": 2e-6}
+    elif spoil == "code":
+        monkeypatch.setattr(checkpoint, "_fingerprint", "0123456789abcdef")
+    else:
+        data = ckpt.read_bytes()
+        ckpt.write_bytes(data[: len(data) // 2])
+    notes = []
+    summary = runner.run_case(C.resolve(tree), path=tmp_path / "c.h5", progress=False, notify=notes.append)
+    assert len(notes) == 1 and notes[0].startswith("checkpoint c.ckpt not used (") and why in notes[0] \
+        and notes[0].endswith("; starting from t = 0")
+    assert summary["n_resumes"] == 0 and "resumed_from_s" not in summary and not ckpt.exists()
+    runner.run_case(C.resolve(tree), path=tmp_path / "d.h5", progress=False)
+    with h5py.File(tmp_path / "c.h5") as a, h5py.File(tmp_path / "d.h5") as b:
+        assert a.attrs["data_sha256"] == b.attrs["data_sha256"]  # no trace of the unused checkpoint
+
+
+def test_resume_false_starts_afresh_and_removes_the_checkpoint(tmp_path, monkeypatch):
+    ckpt = _interrupted_checkpoint(tmp_path, monkeypatch, _tiny())
+    notes = []
+    summary = runner.run_case(C.resolve(_tiny()), path=tmp_path / "c.h5", progress=False, resume=False,
+                              notify=notes.append)
+    assert notes == [] and summary["n_resumes"] == 0 and not ckpt.exists()
+
+
+def test_checkpoint_every_is_not_part_of_a_case_and_0_writes_none(tmp_path, monkeypatch):
+    tree = _tiny()
+    off = {**tree, "run": {**tree["run"], "checkpoint_every": 0.0}}
+    assert C.resolve(tree).hash() == C.resolve(off).hash() == C.resolve(
+        {**tree, "run": {**tree["run"], "checkpoint_every": 5.0}}).hash()
+    with pytest.raises(C.ConfigError, match=r"run\.checkpoint_every"):
+        C.resolve({**tree, "run": {**tree["run"], "checkpoint_every": -1.0}})
+    assert not _interrupted_checkpoint(tmp_path, monkeypatch, off).exists()
+
+
+def test_a_checkpoint_is_written_every_checkpoint_every_seconds_of_wall_time(tmp_path, monkeypatch):
+    """With the wall clock moving 1 s a step and run.checkpoint_every = 10 s, a run of N steps
+    writes a checkpoint about every 10 steps (and removes it at the end)."""
+    clock = {"t": 0.0}
+    monkeypatch.setattr(checkpoint.time, "monotonic", lambda: clock["t"])
+    written = []
+    original = checkpoint.Checkpointer.save
+
+    def save(self):
+        written.append(self.attrs()["n_steps"])
+        return original(self)
+    monkeypatch.setattr(checkpoint.Checkpointer, "save", save)
+    cfg = C.resolve({**_tiny(), "run": {"t_end": 0.01, "checkpoint_every": 10.0}})
+    original_make = runner.make_simulation
+
+    def make(*args, **kwargs):
+        sim = original_make(*args, **kwargs)
+        sim.add_callback(lambda s, t, dt: clock.__setitem__("t", clock["t"] + 1.0), EveryStep(), name="clock")
+        return sim
+    monkeypatch.setattr(runner, "make_simulation", make)
+    summary = runner.run_case(cfg, path=tmp_path / "c.h5", progress=False)
+    assert written == list(range(10, summary["n_steps"], 10))
+    assert not (tmp_path / "c.ckpt").exists()
+
+
+def test_a_checkpoint_the_disk_refuses_is_said_once_and_the_run_goes_on(tmp_path, monkeypatch):
+    def full(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(checkpoint, "state_of", full)
+    notes = []
+    cfg = C.resolve({**_tiny(), "run": {"t_end": 0.05, "checkpoint_every": 1e-9}})  # due at every step
+    summary = runner.run_case(cfg, path=tmp_path / "c.h5", progress=False, notify=notes.append)
+    assert notes == ["checkpoint c.ckpt not written (No space left on device); the run goes on"]
+    assert summary["n_steps"] > 10 and (tmp_path / "c.h5").exists()
+
+
+# --- the state tree ---------------------------------------------------------------------------
+def test_the_state_tree_keeps_types_values_and_shared_references(tmp_path):
+    tracker = PocketTracker(P_ATM, 1.4, 1e-4)
+    a = Pocket(3, 0.5, 0.125, volume=0.25, parents=(1, 2))
+    b = Pocket(5, 0.25, 0.5, how_ended="vented", t_ended=0.75)
+    tracker.live = {3: a}
+    tracker.ended = [b]
+    tracker.next_id, tracker.n_sealed = 6, 2
+    sched = TimeInterval(0.5)
+    sched.next = 1.5
+    holder = TimeInterval(0.25)  # a plain wallimpact object carrying odd values as attributes
+    holder.values = [1.0, np.float64(2.0), 3.5]
+    holder.mixed = (float("-inf"), 0.0, 7)
+    holder.empty, holder.none, holder.text = [], None, "vof"
+    holder.arr = np.arange(6, dtype=np.int32).reshape(2, 3)
+    holder.same = holder.arr  # one array under two names
+    holder.slots = [a]  # the pocket also in the tracker
+    holder.nested = {"x": [np.int64(4), 2], "y": {"deep": (1, 2.5)}}
+    holder.flag = np.bool_(True)
+    parts = {"a_holder": holder, "tracker": tracker, "sched": sched}
+    path = checkpoint.state_of(parts, tmp_path / "s.ckpt", {"config_hash": "h"})
+    fresh_tracker, fresh_sched, fresh_holder = PocketTracker(1.0, 1.0, 1.0), TimeInterval(0.5), TimeInterval(0.25)
+    checkpoint.restore_into({"a_holder": fresh_holder, "tracker": fresh_tracker, "sched": fresh_sched}, path)
+    assert fresh_sched.next == 1.5 and fresh_tracker.next_id == 6 and fresh_tracker.n_sealed == 2
+    assert fresh_tracker.p_atm == P_ATM  # every field, nan (t_ended of a live one) and inf included:
+    assert repr(fresh_tracker.live) == repr({3: a}) and repr(fresh_tracker.ended) == repr([b])
+    assert fresh_tracker.live[3] is fresh_holder.slots[0]  # still one pocket under both names
+    assert type(fresh_tracker.live[3].parents) is tuple and fresh_tracker.live[3].parents == (1, 2)
+    h = fresh_holder
+    assert h.values == [1.0, 2.0, 3.5] and [type(v) for v in h.values] == [float, np.float64, float]
+    assert h.mixed == (float("-inf"), 0.0, 7) and type(h.mixed[2]) is int
+    assert h.empty == [] and h.none is None and h.text == "vof" and h.flag is np.True_
+    assert h.arr.dtype == np.int32 and np.array_equal(h.arr, np.arange(6).reshape(2, 3)) and h.same is h.arr
+    assert h.nested == {"x": [4, 2], "y": {"deep": (1, 2.5)}} and type(h.nested["x"][0]) is np.int64
+
+
+def test_what_the_state_tree_cannot_hold_is_refused_naming_it(tmp_path):
+    holder = TimeInterval(0.1)
+    holder.func = print
+    with pytest.raises(TypeError, match=r"/state/h/func: a builtins.builtin_function_or_method cannot be"):
+        checkpoint.state_of({"h": holder}, tmp_path / "s.ckpt", {})
+    holder = TimeInterval(0.1)
+    holder.a = np.zeros(10)
+    holder.b = holder.a[2:5]  # a view: would come back as a second array
+    with pytest.raises(TypeError, match=r"/state/h/a and /state/h/b share memory"):
+        checkpoint.state_of({"h": holder}, tmp_path / "s.ckpt", {})
+    assert not list(tmp_path.iterdir())  # nothing left, not even the temporary file
+
+
+def test_a_checkpoint_naming_a_class_outside_the_package_is_refused(tmp_path):
+    path = checkpoint.state_of({"s": TimeInterval(0.1)}, tmp_path / "s.ckpt", {})
+    with h5py.File(path, "r+") as f:
+        f["state/s"].attrs["class"] = "os.PathLike"
+    with pytest.raises(checkpoint.CheckpointError, match="not one of wallimpact's"):
+        checkpoint.restore_into({}, path)
