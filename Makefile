@@ -120,6 +120,8 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_air.py
 	$(BIN)/python bench/bench_air.py --v0 6 --repeats 2
 	$(BIN)/python bench/bench_air.py --solver sph --repeats 2
+	$(BIN)/python bench/bench_checkpoint.py
+	$(BIN)/python bench/bench_checkpoint.py --solver vof
 
 ## Regenerate configs/default.yaml and the README's config reference from the schema.
 docs: $(STAMP)
