@@ -107,7 +107,7 @@ run:
   max_density_error: 0.2
   # Hard cap on the number of time steps. Allowed: an integer in [1, 1e+10].
   max_steps: 50000000
-  # Wall-clock interval of the case's restart file, <case>.ckpt beside its result, also written when the run is interrupted; a run of the same case and code that finds one goes on from it (0: no restart file). [s] Allowed: a number in [0, 1e+06].
+  # Wall-clock interval of the case's restart file, <case>.<hash>.ckpt beside its result, also written when the run is interrupted; a run of the same case and code that finds one goes on from it (0: no restart file). [s] Allowed: a number in [0, 1e+06].
   checkpoint_every: 600.0
   # End-time rule: stop before run.t_end once the quasi-static wall force (running median over probes.qs_window) has stayed below this fraction of its maximum for run.stop_hold seconds (0: always run to run.t_end). Allowed: a number in [0, 1].
   stop_fraction: 0.0

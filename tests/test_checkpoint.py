@@ -71,12 +71,13 @@ def test_an_interrupted_and_resumed_case_writes_the_uninterrupted_result_to_the_
         with pytest.raises(interrupts.Interrupted) as exc:
             runner.run_case(cfg, path=tmp_path / "b.h5", progress=False)
     interrupts._pending = None
-    ckpt = tmp_path / "b.ckpt"
+    ckpt = checkpoint.checkpoint_path(tmp_path / "b.h5", cfg.hash())
+    assert ckpt.name == f"b.{cfg.hash()[:8]}.ckpt"
     assert exc.value.checkpoint == ckpt and exc.value.step == half + 1  # the step under way is taken
     assert not (tmp_path / "b.h5").exists() and ckpt.exists()
     notes = []
     resumed = runner.run_case(cfg, path=tmp_path / "b.h5", progress=False, notify=notes.append)
-    assert len(notes) == 1 and notes[0].startswith("resuming from checkpoint b.ckpt at t = ") \
+    assert len(notes) == 1 and notes[0].startswith(f"resuming from checkpoint {ckpt.name} at t = ") \
         and f"step {half + 1} " in notes[0]
     assert not ckpt.exists()  # the result is in place
     assert resumed["n_resumes"] == 1 and 0 < resumed["resumed_from_s"] < resumed["t_end_s"]
@@ -99,7 +100,7 @@ def _interrupted_checkpoint(tmp_path, monkeypatch, tree):
         with pytest.raises(interrupts.Interrupted):
             runner.run_case(cfg, path=tmp_path / "c.h5", progress=False)
     interrupts._pending = None
-    return tmp_path / "c.ckpt"
+    return checkpoint.checkpoint_path(tmp_path / "c.h5", cfg.hash())
 
 
 def _tiny():
@@ -110,25 +111,42 @@ def _tiny():
     ("config", "of another configuration (hash "),
     ("code", "written by other code (wallimpact "),
     ("truncated", "not a readable HDF5 file"),
+    ("state", "its solver state is not that of t = "),
 ])
 def test_a_checkpoint_of_another_case_or_code_or_a_damaged_one_is_not_used(tmp_path, monkeypatch, spoil, why):
     ckpt = _interrupted_checkpoint(tmp_path, monkeypatch, _tiny())
     tree = _tiny()
-    if spoil == "config":
+    if spoil == "config":  # another configuration's checkpoint under this one's name (renamed by hand)
         tree["fluid"] = {"nu": 2e-6}
+        ckpt = ckpt.rename(checkpoint.checkpoint_path(tmp_path / "c.h5", C.resolve(tree).hash()))
     elif spoil == "code":
         monkeypatch.setattr(checkpoint, "_fingerprint", "0123456789abcdef")
-    else:
+    elif spoil == "truncated":
         data = ckpt.read_bytes()
         ckpt.write_bytes(data[: len(data) // 2])
+    else:  # whole, of this case and code, but its solver's step count is not the one recorded
+        with h5py.File(ckpt, "r+") as f:
+            f.attrs["n_steps"] = 7
     notes = []
     summary = runner.run_case(C.resolve(tree), path=tmp_path / "c.h5", progress=False, notify=notes.append)
-    assert len(notes) == 1 and notes[0].startswith("checkpoint c.ckpt not used (") and why in notes[0] \
-        and notes[0].endswith("; starting from t = 0")
+    assert len(notes) == 1 and notes[0].startswith(f"checkpoint {ckpt.name} not used (") and why in notes[0] \
+        and notes[0].endswith("; starting from t = 0"), notes
     assert summary["n_resumes"] == 0 and "resumed_from_s" not in summary and not ckpt.exists()
     runner.run_case(C.resolve(tree), path=tmp_path / "d.h5", progress=False)
     with h5py.File(tmp_path / "c.h5") as a, h5py.File(tmp_path / "d.h5") as b:
         assert a.attrs["data_sha256"] == b.attrs["data_sha256"]  # no trace of the unused checkpoint
+    assert not list(tmp_path.glob(".*.tmp-*"))  # nor of the case built for the restore
+
+
+def test_another_configurations_checkpoint_under_the_same_result_name_is_left_alone(tmp_path, monkeypatch):
+    """One case at two settings written to one name (`wallimpact run` into results/runs): each has
+    its own checkpoint; a run of one neither reads nor removes the other's."""
+    other = _interrupted_checkpoint(tmp_path, monkeypatch, _tiny())
+    tree = {**_tiny(), "fluid": {"nu": 2e-6}}
+    notes = []
+    summary = runner.run_case(C.resolve(tree), path=tmp_path / "c.h5", progress=False, notify=notes.append)
+    assert notes == [] and summary["n_resumes"] == 0
+    assert other.exists() and checkpoint.check(other, C.resolve(_tiny()).hash())
 
 
 def test_resume_false_starts_afresh_and_removes_the_checkpoint(tmp_path, monkeypatch):
@@ -171,7 +189,7 @@ def test_a_checkpoint_is_written_every_checkpoint_every_seconds_of_wall_time(tmp
     monkeypatch.setattr(runner, "make_simulation", make)
     summary = runner.run_case(cfg, path=tmp_path / "c.h5", progress=False)
     assert written == list(range(10, summary["n_steps"], 10))
-    assert not (tmp_path / "c.ckpt").exists()
+    assert not list(tmp_path.glob("*.ckpt"))
 
 
 def test_a_checkpoint_the_disk_refuses_is_said_once_and_the_run_goes_on(tmp_path, monkeypatch):
@@ -181,7 +199,8 @@ def test_a_checkpoint_the_disk_refuses_is_said_once_and_the_run_goes_on(tmp_path
     notes = []
     cfg = C.resolve({**_tiny(), "run": {"t_end": 0.05, "checkpoint_every": 1e-9}})  # due at every step
     summary = runner.run_case(cfg, path=tmp_path / "c.h5", progress=False, notify=notes.append)
-    assert notes == ["checkpoint c.ckpt not written (No space left on device); the run goes on"]
+    name = checkpoint.checkpoint_path(tmp_path / "c.h5", cfg.hash()).name
+    assert notes == [f"checkpoint {name} not written (No space left on device); the run goes on"]
     assert summary["n_steps"] > 10 and (tmp_path / "c.h5").exists()
 
 
@@ -204,6 +223,10 @@ def test_the_state_tree_keeps_types_values_and_shared_references(tmp_path):
     holder.slots = [a]  # the pocket also in the tracker
     holder.nested = {"x": [np.int64(4), 2], "y": {"deep": (1, 2.5)}}
     holder.flag = np.bool_(True)
+    holder.zero_d = np.array(2.5)  # a 0-d array stays an array
+    holder.single = np.float32(0.1)  # a NumPy scalar keeps its dtype
+    holder.singles = [np.float32(0.1), 1.0]
+    holder.fortran = np.asfortranarray(np.arange(6.0).reshape(2, 3))
     parts = {"a_holder": holder, "tracker": tracker, "sched": sched}
     path = checkpoint.state_of(parts, tmp_path / "s.ckpt", {"config_hash": "h"})
     fresh_tracker, fresh_sched, fresh_holder = PocketTracker(1.0, 1.0, 1.0), TimeInterval(0.5), TimeInterval(0.25)
@@ -219,12 +242,21 @@ def test_the_state_tree_keeps_types_values_and_shared_references(tmp_path):
     assert h.empty == [] and h.none is None and h.text == "vof" and h.flag is np.True_
     assert h.arr.dtype == np.int32 and np.array_equal(h.arr, np.arange(6).reshape(2, 3)) and h.same is h.arr
     assert h.nested == {"x": [4, 2], "y": {"deep": (1, 2.5)}} and type(h.nested["x"][0]) is np.int64
+    assert isinstance(h.zero_d, np.ndarray) and h.zero_d.shape == () and h.zero_d == 2.5
+    assert type(h.single) is np.float32 and h.single == np.float32(0.1)
+    assert type(h.singles[0]) is np.float32 and h.singles[0] == np.float32(0.1) and type(h.singles[1]) is float
+    assert h.fortran.flags.f_contiguous and np.array_equal(h.fortran, np.arange(6.0).reshape(2, 3))
 
 
 def test_what_the_state_tree_cannot_hold_is_refused_naming_it(tmp_path):
     holder = TimeInterval(0.1)
     holder.func = print
     with pytest.raises(TypeError, match=r"/state/h/func: a builtins.builtin_function_or_method cannot be"):
+        checkpoint.state_of({"h": holder}, tmp_path / "s.ckpt", {})
+    from collections import namedtuple
+    holder = TimeInterval(0.1)
+    holder.pair = namedtuple("Pair", "a b")(1, 2)  # would come back a plain tuple
+    with pytest.raises(TypeError, match=r"/state/h/pair: a .*Pair cannot be checkpointed"):
         checkpoint.state_of({"h": holder}, tmp_path / "s.ckpt", {})
     holder = TimeInterval(0.1)
     holder.a = np.zeros(10)
@@ -234,9 +266,13 @@ def test_what_the_state_tree_cannot_hold_is_refused_naming_it(tmp_path):
     assert not list(tmp_path.iterdir())  # nothing left, not even the temporary file
 
 
-def test_a_checkpoint_naming_a_class_outside_the_package_is_refused(tmp_path):
+@pytest.mark.parametrize("cls", ["os.PathLike", "wallimpact_x.Thing", "wallimpact.checkpoint.Path",
+                                 "wallimpact.__main__.main", "wallimpact.air.Pocket.__class__"])
+def test_a_checkpoint_naming_a_class_outside_the_package_is_refused(tmp_path, cls):
+    """Only a class defined in one of the package's modules is ever made: not another package's,
+    not a name a module of ours imports (pathlib.Path), not the CLI's entry point."""
     path = checkpoint.state_of({"s": TimeInterval(0.1)}, tmp_path / "s.ckpt", {})
     with h5py.File(path, "r+") as f:
-        f["state/s"].attrs["class"] = "os.PathLike"
-    with pytest.raises(checkpoint.CheckpointError, match="not one of wallimpact's"):
+        f["state/s"].attrs["class"] = cls
+    with pytest.raises(checkpoint.CheckpointError, match="not one of wallimpact's|which this code does not have"):
         checkpoint.restore_into({}, path)

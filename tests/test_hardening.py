@@ -69,9 +69,9 @@ def test_a_signal_stops_a_run_between_steps_and_writes_only_its_checkpoint(tmp_p
     assert last.startswith(f"error: interrupted ({signal.Signals(sig).name}) at t = ") and ", step " in last
     assert "Traceback" not in err and "SystemError" not in err
     if checkpoint:  # no result, no temporary file: the restart file only
-        ckpt = out / "wall_impact_sph_a+0_v2.ckpt"
-        assert last.endswith(f"; no result written; checkpoint {ckpt}: the same command goes on from it")
-        assert list(out.iterdir()) == [ckpt]
+        ckpts = list(out.iterdir())
+        assert len(ckpts) == 1 and ckpts[0].name.startswith("wall_impact_sph_a+0_v2.") and ckpts[0].suffix == ".ckpt"
+        assert last.endswith(f"; no result written; checkpoint {ckpts[0]}: the same command goes on from it")
     else:
         assert last.endswith("; nothing written") and not list(out.iterdir())
 
@@ -88,12 +88,12 @@ def test_an_interrupted_run_goes_on_from_its_checkpoint_to_the_uninterrupted_res
     proc.send_signal(signal.SIGTERM)
     proc.communicate(timeout=30)
     assert proc.returncode == 143 and len(list(out.glob("*.ckpt"))) == 1
-    code, shown = _cli("show", out / "wall_impact_sph_a+0_v2.ckpt")
+    code, shown = _cli("show", next(out.glob("*.ckpt")))
     assert code == 0 and "checkpoint of sph on wall_impact (angle +0 deg, v0 2 m/s)" in shown
     assert "written on 1 thread(s)" in shown and "this code can go on from it" in shown
     code, output = _cli("run", "--out", out, *args)
     assert code == 0, output
-    assert "resuming from checkpoint wall_impact_sph_a+0_v2.ckpt at t = " in output
+    assert "resuming from checkpoint wall_impact_sph_a+0_v2." in output and ".ckpt at t = " in output
     assert "round-off" not in output  # the same thread count: no caveat
     assert not list(out.glob("*.ckpt"))
     code, fresh_out = _cli("run", "--out", tmp_path / "fresh", *args)
@@ -157,6 +157,18 @@ def test_ctrl_c_stops_a_sweep_and_its_workers_and_counts_the_complete_cases(tmp_
     assert _wait_for(lambda: not any(_alive(p) for p in workers), timeout=5)
     assert not list(cases.glob(".*.tmp-*"))
     assert len(list(cases.glob("*.ckpt"))) == 2  # each running case stopped on its checkpoint
+
+
+def test_a_sweep_workers_signal_handler_never_escalates_and_the_clis_does(monkeypatch):
+    """A batch system's SIGTERM to the whole job and then the parent's to each worker must not cut
+    the worker's checkpoint short; at the terminal, a second Ctrl-C stops at once."""
+    from wallimpact import interrupts
+    monkeypatch.setattr(interrupts, "_pending", None)
+    interrupts.request_stop(signal.SIGTERM, None)
+    interrupts.request_stop(signal.SIGHUP, None)
+    assert interrupts.pending() == signal.SIGTERM
+    with pytest.raises(interrupts.Interrupted):
+        interrupts.record_signal(signal.SIGINT, None)
 
 
 def test_workers_of_a_killed_sweep_do_not_outlive_it(tmp_path):

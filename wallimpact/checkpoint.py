@@ -1,6 +1,6 @@
 """Restart files: the whole state of a running case, so that a long run survives its process.
 
-A case's checkpoint is one HDF5 file beside its result, ``<case>.ckpt``, written under a
+A case's checkpoint is one HDF5 file beside its result, ``<case>.<hash>.ckpt``, written under a
 temporary name and renamed when complete (so a checkpoint on disk is always a whole one, and the
 previous one stands until the next is in place).  It holds the state of every object the run
 loop carries from one step to the next — the solver (its particles or cells, neighbour lists,
@@ -26,7 +26,6 @@ constructor builds from the config alone: the scene, the probes, the grid) are n
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import os
 import time
@@ -46,27 +45,40 @@ class CheckpointError(ValueError):
     """A checkpoint that cannot be used (damaged, of another case or code); the message says why."""
 
 
-def checkpoint_path(result: str | Path) -> Path:
-    """The checkpoint of the case whose result is ``result``: ``<stem>.ckpt`` beside it."""
+def checkpoint_path(result: str | Path, config_hash: str) -> Path:
+    """The checkpoint of the case of ``config_hash`` whose result is ``result``:
+    ``<stem>.<hash[:8]>.ckpt`` beside it (two configurations under one result name, e.g. one case
+    at two fidelities in ``results/runs``, never share or remove each other's)."""
     result = Path(result)
-    return result.with_name(result.stem + SUFFIX)
+    return result.with_name(f"{result.stem}.{config_hash[:8]}{SUFFIX}")
 
 
 _fingerprint: str | None = None
 
 
+def host_cpu() -> str:
+    """The CPU the kernels are compiled for (Numba's target): a resume on another one agrees with
+    the uninterrupted run to round-off only (fast-math sums may vectorise differently)."""
+    try:
+        import llvmlite.binding as llvm
+        return str(llvm.get_host_cpu_name())
+    except Exception:  # noqa: BLE001 - informative only
+        return "unknown"
+
+
 def code_fingerprint() -> str:
     """sha256 (16 hex digits) of the package's Python sources and the versions of Python, NumPy,
-    Numba and SciPy: a checkpoint is resumed only by the code that wrote it."""
+    Numba, llvmlite and SciPy: a checkpoint is resumed only by the code that wrote it."""
     global _fingerprint
     if _fingerprint is None:
         import platform
 
+        import llvmlite
         import numba
         import scipy
         digest = hashlib.sha256()
         digest.update(f"{__version__}|{platform.python_version()}|{np.__version__}|{numba.__version__}|"
-                      f"{scipy.__version__}".encode())
+                      f"{llvmlite.__version__}|{scipy.__version__}".encode())
         root = Path(__file__).resolve().parent
         for src in sorted(root.rglob("*.py")):
             digest.update(str(src.relative_to(root)).encode())
@@ -78,6 +90,7 @@ def code_fingerprint() -> str:
 # --- the state tree ---------------------------------------------------------------------------
 _SCALARS = {bool: "bool", int: "int", float: "float", str: "str"}
 _LIST_ARRAYS = {"float": np.float64, "int": np.int64, "bool": np.bool_}
+_LIST_NUMPY = (np.float64, np.int64, np.bool_)  # the NumPy scalars a list of numbers may hold as one dataset
 
 
 def _number_kind(value) -> str | None:
@@ -100,26 +113,30 @@ def _dump(group: h5py.Group, name: str, value, memo: dict, arrays: list, where: 
         ds.attrs["kind"] = "ref"
         return
     if isinstance(value, np.ndarray):
-        if value.dtype == object:
-            raise TypeError(f"{where}: an object array cannot be checkpointed")
+        if value.dtype.kind not in "biufc":
+            raise TypeError(f"{where}: an array of dtype {value.dtype} cannot be checkpointed (numbers only)")
         memo[id(value)] = where
         arrays.append((value, where))
         ds = group.create_dataset(name, data=value)
         ds.attrs["kind"] = "array"
+        ds.attrs["fortran"] = bool(value.ndim > 1 and value.flags.f_contiguous and not value.flags.c_contiguous)
     elif value is None:
         ds = group.create_dataset(name, data=0)
         ds.attrs["kind"] = "none"
     elif isinstance(value, str):
         ds = group.create_dataset(name, data=value, dtype=h5py.string_dtype())
         ds.attrs["kind"] = "str"
-    elif _number_kind(value) is not None:
+    elif type(value) in _SCALARS:
         kind = _number_kind(value)
         ds = group.create_dataset(name, data=np.asarray(value, dtype=_LIST_ARRAYS[kind]))
-        ds.attrs["kind"] = kind if type(value) in _SCALARS else "np_" + kind
-    elif isinstance(value, (list, tuple)):
+        ds.attrs["kind"] = kind
+    elif _number_kind(value) is not None:  # a NumPy scalar: its own dtype
+        ds = group.create_dataset(name, data=np.asarray(value))
+        ds.attrs["kind"] = "np_scalar"
+    elif type(value) in (list, tuple):
         memo[id(value)] = where
-        seq = "list" if isinstance(value, list) else "tuple"
-        kinds = {_number_kind(v) for v in value}
+        seq = "list" if type(value) is list else "tuple"
+        kinds = {_number_kind(v) if type(v) in _SCALARS or type(v) in _LIST_NUMPY else None for v in value}
         if value and len(kinds) == 1 and None not in kinds:  # numbers of one kind: one dataset
             kind = kinds.pop()
             ds = group.create_dataset(name, data=np.asarray(value, dtype=_LIST_ARRAYS[kind]))
@@ -131,19 +148,21 @@ def _dump(group: h5py.Group, name: str, value, memo: dict, arrays: list, where: 
         sub.attrs["length"] = len(value)
         for k, v in enumerate(value):
             _dump(sub, str(k), v, memo, arrays, f"{where}/{k}")
-    elif isinstance(value, dict):
+    elif type(value) is dict:
         memo[id(value)] = where
-        sub = group.create_group(name)
-        sub.attrs["kind"] = "dict"
         keys = list(value)
         if not (all(type(k) is str for k in keys) or all(type(k) is int for k in keys)):
             raise TypeError(f"{where}: a dict's keys must be all str or all int to be checkpointed")
+        bad = [k for k in keys if str(k) in ("", ".") or "/" in str(k)]
+        if bad:
+            raise TypeError(f"{where}: the dict key {bad[0]!r} cannot name an HDF5 node")
+        sub = group.create_group(name)
+        sub.attrs["kind"] = "dict"
         sub.attrs["int_keys"] = bool(keys) and type(keys[0]) is int
         sub.attrs["order"] = np.array([str(k) for k in keys], dtype=h5py.string_dtype())
         for k in keys:
             _dump(sub, str(k), value[k], memo, arrays, f"{where}/{k}")
-    elif (dataclasses.is_dataclass(value) or hasattr(value, "__dict__")) and not isinstance(value, type) \
-            and type(value).__module__.startswith("wallimpact"):
+    elif hasattr(value, "__dict__") and not isinstance(value, type) and _ours(type(value)):
         memo[id(value)] = where
         sub = group.create_group(name)
         sub.attrs["kind"] = "object"
@@ -166,6 +185,12 @@ def _check_no_views(arrays: list) -> None:
                 raise TypeError(f"{wa} and {wb} share memory: a checkpoint would restore them as two arrays")
 
 
+def _ours(cls) -> bool:
+    """Whether ``cls`` is a class of this package (the only ones a checkpoint stores or makes)."""
+    module = getattr(cls, "__module__", "") or ""
+    return (module == "wallimpact" or module.startswith("wallimpact.")) and "__main__" not in module.split(".")
+
+
 def _class_name(value) -> str:
     return f"{type(value).__module__}.{type(value).__qualname__}"
 
@@ -179,7 +204,9 @@ def _load(node, memo: dict, where: str, into=None):
             raise CheckpointError(f"checkpoint: {where} refers to {target}, which comes later or is missing")
         return memo[target]
     if kind == "array":
-        value = node[()]
+        value = np.asarray(node[...])  # a 0-d dataset too comes back an array
+        if node.attrs.get("fortran", False):
+            value = np.asfortranarray(value)
         memo[where] = value
         return value
     if kind == "none":
@@ -188,7 +215,7 @@ def _load(node, memo: dict, where: str, into=None):
         return node.asstr()[()]
     if kind in ("bool", "int", "float"):
         return {"bool": bool, "int": int, "float": float}[kind](node[()])
-    if kind.startswith("np_"):
+    if kind == "np_scalar":
         return node[()]
     if kind.startswith(("list_", "tuple_")):
         data = np.asarray(node[()])
@@ -222,7 +249,7 @@ def _load(node, memo: dict, where: str, into=None):
         memo[where] = into
         for key in _ordered(node):
             current = getattr(into, key, None)
-            setattr(into, key, _load(node[key], memo, f"{where}/{key}", into=current))
+            object.__setattr__(into, key, _load(node[key], memo, f"{where}/{key}", into=current))
         return into
     raise CheckpointError(f"checkpoint: {where} has an unknown kind {kind!r}")
 
@@ -234,18 +261,22 @@ def _ordered(group) -> list[str]:
 
 
 def _new(cls_name: str, where: str):
-    """A blank instance of one of the package's own classes (never anything else)."""
-    module_name, _, qualname = cls_name.rpartition(".")
-    if not module_name.startswith("wallimpact"):
-        raise CheckpointError(f"checkpoint: {where} is of class {cls_name}, not one of wallimpact's")
+    """A blank instance of a class defined in one of the package's own modules (never anything
+    else: not a name a module imports, not the CLI's entry point)."""
     import importlib
+    import sys
+    module_name, _, qualname = cls_name.rpartition(".")
+    if not (module_name == "wallimpact" or module_name.startswith("wallimpact.")) or \
+            "__main__" in module_name.split(".") or "." in qualname:
+        raise CheckpointError(f"checkpoint: {where} is of class {cls_name}, not one of wallimpact's")
     try:
-        obj = importlib.import_module(module_name)
-        for part in qualname.split("."):
-            obj = getattr(obj, part)
+        module = sys.modules.get(module_name) or importlib.import_module(module_name)
+        cls = getattr(module, qualname)
     except (ImportError, AttributeError):
         raise CheckpointError(f"checkpoint: {where} is of class {cls_name}, which this code does not have") from None
-    return obj.__new__(obj)
+    if not isinstance(cls, type) or cls.__module__ != module_name:
+        raise CheckpointError(f"checkpoint: {where} is of class {cls_name}, not one of wallimpact's")
+    return cls.__new__(cls)
 
 
 def state_of(parts: dict, path: str | Path, attrs: dict, snapshots: h5py.File | None = None) -> Path:
@@ -347,16 +378,17 @@ class Checkpointer:
         return self.every_s > 0 and time.monotonic() - self.last >= self.every_s
 
     def save(self) -> Path | None:
-        """Write the checkpoint; None when the disk refused it (said once by ``notify``, and the run
-        goes on: a full disk must not end a run that could still finish; the last whole checkpoint
-        stands)."""
+        """Write the checkpoint; None when it could not be (the disk refused it, or a value of the
+        state cannot be stored): said once by ``notify``, and the run goes on (a full disk must not
+        end a run that could still finish); the last whole checkpoint stands."""
         t0 = time.monotonic()
         try:
             state_of(self.parts(), self.path, self.attrs(), self.snapshots())
-        except OSError as exc:
+        except (OSError, TypeError, ValueError) as exc:
             self.last = time.monotonic()
+            why = exc.strerror if isinstance(exc, OSError) and exc.strerror else f"{type(exc).__name__}: {exc}"
             if not self.n_failed:
-                self.notify(f"checkpoint {self.path.name} not written ({exc.strerror or exc}); the run goes on")
+                self.notify(f"checkpoint {self.path.name} not written ({why}); the run goes on")
             self.n_failed += 1
             return None
         self.last = time.monotonic()

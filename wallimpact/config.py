@@ -215,7 +215,7 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         Field("max_density_error", "float", 0.2, "Blow-up guard: max |rho/rho0 - 1| before the run is stopped.",
               "", 0.0, 1.0, lo_open=True),
         Field("max_steps", "int", 50_000_000, "Hard cap on the number of time steps.", "", 1, 10**10),
-        Field("checkpoint_every", "float", 600.0, "Wall-clock interval of the case's restart file, <case>.ckpt "
+        Field("checkpoint_every", "float", 600.0, "Wall-clock interval of the case's restart file, <case>.<hash>.ckpt "
               "beside its result, also written when the run is interrupted; a run of the same case and code "
               "that finds one goes on from it (0: no restart file).", "s", 0.0, 1.0e6),
         Field("stop_fraction", "float", 0.0, "End-time rule: stop before run.t_end once the "

@@ -46,6 +46,14 @@ def pending() -> int | None:
     return _pending
 
 
+def request_stop(signum, frame):
+    """A handler that only records the signal, however many arrive (a sweep's worker: the parent's
+    SIGTERM may follow the one a whole process group got; the parent escalates with SIGKILL)."""
+    global _pending
+    if _pending is None:
+        _pending = signum
+
+
 def record_signal(signum, frame):
     """The handler: record the signal (a second one while the first is being honoured raises)."""
     global _pending

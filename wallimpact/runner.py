@@ -249,16 +249,30 @@ def _resume(case: _Case, config: Config, ckpt: Path) -> dict:
     return attrs
 
 
+def _resume_caveat(attrs: dict) -> str:
+    """What differs between the run that wrote a checkpoint and this one, such that the result
+    agrees with an uninterrupted run's to round-off only ("" when nothing does)."""
+    threads, cpu = numba.get_num_threads(), checkpoint.host_cpu()
+    diffs = []
+    if int(attrs["numba_threads"]) != threads:
+        diffs.append(f"written on {int(attrs['numba_threads'])} thread(s), resumed on {threads}")
+    if str(attrs.get("cpu", cpu)) != cpu:
+        diffs.append(f"written on a {attrs['cpu']} CPU, resumed on a {cpu}")
+    if not diffs:
+        return ""
+    return "; " + ", ".join(diffs) + ": the result agrees with an uninterrupted run's to round-off, not to the bit"
+
+
 def run_case(config: Config, out_dir: str | Path | None = "results/runs", progress: bool | None = None,
              path: str | Path | None = None, resume: bool = True, notify=None) -> dict:
     """Run one case to run.t_end (or the end-time rule); write its HDF5 file (unless out_dir and
     path are None).
 
     With an output file and run.checkpoint_every > 0 the run writes its restart file
-    (:mod:`wallimpact.checkpoint`) beside it every run.checkpoint_every seconds of wall-clock time
-    and when interrupted, and removes it once the result is in place; unless ``resume`` is false,
-    a run that finds one of this case and code goes on from it (``notify(line)`` says so, and why
-    one is not used; by default the lines are logged).
+    (:mod:`wallimpact.checkpoint`; ``<stem>.<hash>.ckpt``) beside it every run.checkpoint_every
+    seconds of wall-clock time and when interrupted, and removes it once the result is in place;
+    unless ``resume`` is false, a run that finds one of this case and code goes on from it
+    (``notify(line)`` says so, and why one is not used; by default the lines are logged).
 
     Returns the summary dict (docs/hdf5-layout.md).  Raises SimulationError on a numerical
     failure and Interrupted on a signal; in either case no file is left under the output name
@@ -274,7 +288,7 @@ def run_case(config: Config, out_dir: str | Path | None = "results/runs", progre
         path.parent.mkdir(parents=True, exist_ok=True)
         remove_stale_temporaries(path.parent)  # of runs killed before they could clean up
     case = _Case(config, path, progress)
-    ckpt = checkpoint.checkpoint_path(path) if path is not None and run.checkpoint_every > 0 else None
+    ckpt = checkpoint.checkpoint_path(path, config.hash()) if path is not None and run.checkpoint_every > 0 else None
     before = {"wall_time_s": 0.0, "cpu_time_s": 0.0, "n_resumes": 0}
     resumed_at = None
     if ckpt is not None and ckpt.exists():
@@ -283,25 +297,25 @@ def run_case(config: Config, out_dir: str | Path | None = "results/runs", progre
         else:
             try:
                 attrs = _resume(case, config, ckpt)
-            except checkpoint.CheckpointError as exc:
-                notify(f"checkpoint {ckpt.name} not used ({exc}); starting from t = 0")
+            except BaseException as exc:  # noqa: BLE001 - any failure of the restore: this case, afresh
                 case.abort()
+                if not isinstance(exc, Exception):  # an interrupt during the restore
+                    raise
+                why = str(exc) if isinstance(exc, checkpoint.CheckpointError) else f"{type(exc).__name__}: {exc}"
+                notify(f"checkpoint {ckpt.name} not used ({why}); starting from t = 0")
                 case = _Case(config, path, progress)  # the restore may have begun: build the case afresh
             else:
                 before = {k: float(attrs[k]) for k in ("wall_time_s", "cpu_time_s")}
                 before["n_resumes"] = int(attrs["n_resumes"]) + 1
                 resumed_at = float(attrs["time"])
-                threads = numba.get_num_threads()
-                note = "" if int(attrs["numba_threads"]) == threads else \
-                    (f"; written on {int(attrs['numba_threads'])} thread(s), resumed on {threads}: the result agrees "
-                     "with an uninterrupted run's to round-off, not to the bit")
                 notify(f"resuming from checkpoint {ckpt.name} at t = {resumed_at:.6g} s, step {attrs['n_steps']}"
-                       f" ({before['wall_time_s']:.0f} s of wall time so far){note}")
+                       f" ({before['wall_time_s']:.0f} s of wall time so far){_resume_caveat(attrs)}")
     solver, sim = case.solver, case.sim
     if ckpt is not None:
         def attrs_now() -> dict:
             return {"config_hash": config.hash(), "time": solver.time, "n_steps": solver.n_steps,
-                    "numba_threads": numba.get_num_threads(), "n_resumes": before["n_resumes"],
+                    "numba_threads": numba.get_num_threads(), "cpu": checkpoint.host_cpu(),
+                    "n_resumes": before["n_resumes"],
                     "wall_time_s": before["wall_time_s"] + time.perf_counter() - wall0,
                     "cpu_time_s": before["cpu_time_s"] + time.process_time() - cpu0,
                     "config_yaml": config.to_yaml()}

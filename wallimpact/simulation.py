@@ -144,17 +144,20 @@ class Simulation:
 
     def _checkpoint_and_interrupts(self, t: float, stepped: bool) -> None:
         """Write the checkpoint when it is due, or when an interrupt is pending (and this run has
-        taken a step: there is something to keep); then honour the interrupt."""
+        taken a step: there is something to keep); then honour the interrupt.  The pending signal
+        is read once: one that arrives after that is honoured, with its checkpoint, a step later."""
         ck = self.checkpointer
-        pending = interrupts.pending() is not None
-        if ck is not None and stepped and (pending or ck.due()):
-            ck.save()
+        signum = interrupts.pending()
         try:
-            interrupts.check(t, self.solver.n_steps)
-        except interrupts.Interrupted as exc:
-            # the checkpoint this run wrote or resumed from (a disk that refused the last one leaves
-            # the one before), if any
+            if ck is not None and stepped and (signum is not None or ck.due()):
+                ck.save()
+            if signum is not None:
+                raise interrupts.Interrupted(signum, t, self.solver.n_steps)
+        except interrupts.Interrupted as exc:  # this one, or a second signal during the save
+            # the checkpoint this run wrote or resumed from (a save cut short leaves the one before)
             exc.checkpoint = ck.path if ck is not None and ck.current else None
+            if exc.time is None:
+                exc.time, exc.step = t, self.solver.n_steps
             raise
 
     def check_health(self) -> None:

@@ -116,19 +116,20 @@ def run_one(config_tree: dict, path: str, threads: int | None = None, force: boo
     from .errors import SimulationError
     from .runner import run_case
     t0 = time.perf_counter()
+    notes: list[str] = []
     try:
         cfg = resolve(config_tree)
         if not force and is_complete(Path(path), cfg.hash()):  # another sweep process finished it meanwhile
             from .output import read_summary
             return {"status": "complete", "summary": read_summary(path), "wall_time_s": 0.0, "skipped": True}
-        notes: list[str] = []
         summary = run_case(cfg, out_dir=None, path=path, progress=False, resume=not force, notify=notes.append)
         summary.pop("scene_decisions", None)
         return {"status": "complete", "summary": summary, "wall_time_s": time.perf_counter() - t0, "notes": notes}
     except SimulationError as exc:
-        return {"status": "failed", "error": str(exc), "wall_time_s": time.perf_counter() - t0}
+        return {"status": "failed", "error": str(exc), "wall_time_s": time.perf_counter() - t0, "notes": notes}
     except Exception as exc:  # noqa: BLE001 - one failing case must not stop the sweep
-        return {"status": "failed", "error": f"{type(exc).__name__}: {exc}", "wall_time_s": time.perf_counter() - t0}
+        return {"status": "failed", "error": f"{type(exc).__name__}: {exc}", "wall_time_s": time.perf_counter() - t0,
+                "notes": notes}
 
 
 def _worker_init(threads: int, parent: int):
@@ -139,9 +140,12 @@ def _worker_init(threads: int, parent: int):
     import threading
     os.environ["NUMBA_NUM_THREADS"] = str(threads)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # SIGTERM (the parent stopping the sweep) is a request the run loop honours between two steps:
-    # the running case writes its checkpoint and stops (a second SIGTERM stops it at once)
-    signal.signal(signal.SIGTERM, interrupts.record_signal)
+    # SIGTERM (the parent stopping the sweep, or a batch system the whole job) and SIGHUP are a
+    # request the run loop honours between two steps: the running case writes its checkpoint and
+    # stops; a repeated signal changes nothing (the parent's SIGKILL after STOP_GRACE_S does)
+    for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None)):
+        if sig is not None:
+            signal.signal(sig, interrupts.request_stop)
     try:  # Linux: the kernel sends SIGTERM when the parent dies
         import ctypes
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
@@ -310,7 +314,7 @@ def _run_cases_locked(name, cases, selected, root, jobs, force, executor, schedu
             skipped.append(case.id)
         else:
             todo.append((case, path))
-    n_resume = 0 if force else sum(checkpoint_path(p).exists() for _, p in todo)
+    n_resume = 0 if force else sum(checkpoint_path(p, c.hash).exists() for c, p in todo)
     echo(f"{kind} {name}: {len(cases)} cases, {len(skipped)} already complete, {len(todo)} to run"
          + (f" ({n_resume} from their checkpoints)" if n_resume else "")
          + (f", {len(not_run)} not selected by --only" if not_run else "")

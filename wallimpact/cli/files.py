@@ -142,7 +142,7 @@ def _show_checkpoint(path, as_json) -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print the stored summary as one JSON object.")
 def show(case_file, as_json):
     """Print a stored case's summary again (and whether the file is intact); of a checkpoint
-    (<case>.ckpt), where the run stands and whether this code can resume it.
+    (<case>.<hash>.ckpt), where the run stands and whether this code can resume it.
 
     Example:  wallimpact show results/runs/quickstart_sph_a-30_v4.h5
     """

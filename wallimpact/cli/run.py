@@ -47,7 +47,7 @@ def run(config_file, solver, angle, v0, sets, out_dir, as_json, threads, fidelit
     """Run one case and write its wall-pressure history to HDF5.
 
     The cost (steps, elements, time, memory) is printed before the run starts; Ctrl-C stops it
-    between two steps and writes no result, only the case's checkpoint (<case>.ckpt beside
+    between two steps and writes no result, only the case's checkpoint (<case>.<hash>.ckpt beside
     where its result goes; also written every run.checkpoint_every seconds): the same command
     goes on from it.
 
