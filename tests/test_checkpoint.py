@@ -192,6 +192,46 @@ def test_a_checkpoint_is_written_every_checkpoint_every_seconds_of_wall_time(tmp
     assert not list(tmp_path.glob("*.ckpt"))
 
 
+def test_a_second_signal_during_the_save_leaves_the_checkpoint_before_and_names_it(tmp_path, monkeypatch):
+    """The first signal's save is cut short by a second (Ctrl-C twice): the temporary file goes, the
+    periodic checkpoint of step 10 stands, the error names it, and the run goes on from it
+    to the uninterrupted result."""
+    cfg = C.resolve({**_tiny(), "run": {"t_end": 0.05, "checkpoint_every": 10.0}})
+    straight = runner.run_case(cfg, path=tmp_path / "a.h5", progress=False)
+    clock = {"t": 0.0}
+    original_save = checkpoint.state_of
+
+    def save(parts, path, attrs, snapshots=None):
+        if attrs["n_steps"] == 16:  # the save the interrupt asked for: a second signal arrives
+            raise interrupts.Interrupted(signal.SIGINT)
+        return original_save(parts, path, attrs, snapshots)
+    with monkeypatch.context() as m:
+        m.setattr(checkpoint.time, "monotonic", lambda: clock["t"])
+        m.setattr(checkpoint, "state_of", save)
+        original_make = runner.make_simulation
+
+        def make(*args, **kwargs):
+            sim = original_make(*args, **kwargs)
+
+            def tick(s, t, dt):
+                clock["t"] += 1.0
+                if s.solver.n_steps == 15:
+                    interrupts._pending = signal.SIGTERM
+            sim.add_callback(tick, EveryStep(), name="tick")
+            return sim
+        m.setattr(runner, "make_simulation", make)
+        with pytest.raises(interrupts.Interrupted) as exc:
+            runner.run_case(cfg, path=tmp_path / "b.h5", progress=False)
+    interrupts._pending = None
+    ckpt = checkpoint.checkpoint_path(tmp_path / "b.h5", cfg.hash())
+    assert exc.value.checkpoint == ckpt and checkpoint.read_attrs(ckpt)["n_steps"] == 10
+    assert not list(tmp_path.glob(".*.tmp-*"))
+    resumed = runner.run_case(cfg, path=tmp_path / "b.h5", progress=False)
+    assert resumed["resumed_from_s"] > 0 and resumed["n_steps"] == straight["n_steps"]
+    with h5py.File(tmp_path / "a.h5") as a, h5py.File(tmp_path / "b.h5") as b:
+        assert a.attrs["data_sha256"] == b.attrs["data_sha256"]
+
+
 def test_a_checkpoint_the_disk_refuses_is_said_once_and_the_run_goes_on(tmp_path, monkeypatch):
     def full(*args, **kwargs):
         raise OSError(28, "No space left on device")
