@@ -316,3 +316,36 @@ def test_a_checkpoint_naming_a_class_outside_the_package_is_refused(tmp_path, cl
         f["state/s"].attrs["class"] = cls
     with pytest.raises(checkpoint.CheckpointError, match="not one of wallimpact's|which this code does not have"):
         checkpoint.restore_into({}, path)
+
+
+def test_show_of_a_folder_lists_complete_damaged_in_progress_and_failed_cases(tmp_path, monkeypatch):
+    import json
+
+    from click.testing import CliRunner
+
+    from wallimpact.cli import main
+    cases = tmp_path / "sweep" / "cases"
+    cases.mkdir(parents=True)
+    cfg = C.resolve(_tiny())
+    runner.run_case(cfg, path=cases / "a.h5", progress=False)
+    damaged = cases / "b.h5"
+    damaged.write_bytes((cases / "a.h5").read_bytes()[:4000])
+    with monkeypatch.context() as m:
+        _interrupt_at(m, 50)
+        with pytest.raises(interrupts.Interrupted):
+            runner.run_case(cfg, path=cases / "c.h5", progress=False)
+    interrupts._pending = None
+    (tmp_path / "sweep" / "sweep_status.json").write_text(json.dumps(
+        {"n_cases": 4, "n_complete": 1, "failed": {"d": "numerical failure at t = 0.01 s (step 3): ..."}}))
+    result = CliRunner().invoke(main, ["show", str(tmp_path / "sweep")])
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert lines[0] == f"{tmp_path / 'sweep'}: 1 case file(s) complete, 1 damaged, 1 case(s) in progress"
+    assert lines[1] == "  its last run (sweep_status.json): 1 of 4 cases complete, 1 failed"
+    assert lines[2].startswith("  damaged     b: not a readable HDF5 file")
+    assert lines[3].startswith(f"  in progress c.{cfg.hash()[:8]}.ckpt: t = ") and "of 0.05 s (" in lines[3] \
+        and ", step 51, " in lines[3] and "not usable" not in lines[3]
+    assert lines[4] == "  failed      d: numerical failure at t = 0.01 s (step 3): ..."
+    as_json = json.loads(CliRunner().invoke(main, ["show", "--json", str(tmp_path / "sweep")]).output)
+    assert as_json["complete"] == ["a"] and list(as_json["damaged"]) == ["b"] and \
+        as_json["in_progress"][0]["n_steps"] == 51 and list(as_json["failed_last_run"]) == ["d"]

@@ -103,51 +103,122 @@ def frames_cmd(case_files, times, out_file, animate_file, xlim):
             click.echo(f"wrote {anim}")
 
 
-def _show_checkpoint(path, as_json) -> None:
-    """``show`` of a checkpoint: its case, time, step, wall time so far, and whether it is usable."""
+def _checkpoint_state(path) -> dict:
+    """Where the run of a checkpoint stands: its case, time, t_end, step, wall time so far, and
+    whether this code can resume it (``why_not`` otherwise)."""
     from .. import checkpoint
     from ..config import resolve
-    from ..files import plain
-    try:
-        attrs = checkpoint.read_attrs(path)
-    except checkpoint.CheckpointError as exc:
-        fail(f"{path}: not a usable checkpoint: {exc}", EXIT_BAD_INPUT, as_json)
+    attrs = checkpoint.read_attrs(path)
     fingerprint = checkpoint.code_fingerprint()
     usable = attrs.get("code_fingerprint") == fingerprint
     why = "" if usable else (f"written by other code (wallimpact {attrs.get('wallimpact_version')}, fingerprint "
                              f"{attrs.get('code_fingerprint')}; this code {fingerprint})")
     try:
-        tree = yaml.safe_load(attrs.get("config_yaml", "")) or {}
-        config = resolve(tree)
+        config = resolve(yaml.safe_load(attrs.get("config_yaml", "")) or {})
         what = f"{config.solver} on {config.name}"
         if config.scene.kind == "wall_impact":
             what += f" (angle {config.scene.angle_deg:+g} deg, v0 {config.scene.v0:g} m/s)"
         t_end = config.run.t_end
     except Exception:  # noqa: BLE001 - a checkpoint of another version's schema: say what is known
         what, t_end = "a case", float("nan")
+    keep = {k: v for k, v in attrs.items() if k not in ("config_yaml", "status")}
+    return {"what": what, "t_end": t_end, "usable": usable, "why_not": why, **keep}
+
+
+def _show_checkpoint(path, as_json) -> None:
+    """``show`` of a checkpoint: its case, time, step, wall time so far, and whether it is usable."""
+    from .. import checkpoint
+    from ..files import plain
+    try:
+        st = _checkpoint_state(path)
+    except checkpoint.CheckpointError as exc:
+        fail(f"{path}: not a usable checkpoint: {exc}", EXIT_BAD_INPUT, as_json)
     if as_json:
-        keep = {k: v for k, v in attrs.items() if k not in ("config_yaml", "status")}
-        click.echo(json.dumps({"status": "checkpoint", "usable": usable, "why_not": why, **plain(keep)}))
+        click.echo(json.dumps({"status": "checkpoint", **plain(st)}))
         return
-    click.echo(f"{path}: checkpoint of {what}, config hash {attrs.get('config_hash')}")
-    click.echo(f"at t = {float(attrs['time']):.6g} s of {t_end:g} s, step {int(attrs['n_steps'])}, "
-               f"{float(attrs['wall_time_s']):.0f} s of wall time so far ({int(attrs['n_resumes'])} resume(s)), "
-               f"written on {int(attrs['numba_threads'])} thread(s)")
-    click.echo("this code can go on from it: the command that started the run resumes it" if usable
-               else f"not usable by this code: {why}")
+    click.echo(f"{path}: checkpoint of {st['what']}, config hash {st.get('config_hash')}")
+    click.echo(f"at t = {float(st['time']):.6g} s of {st['t_end']:g} s, step {int(st['n_steps'])}, "
+               f"{float(st['wall_time_s']):.0f} s of wall time so far ({int(st['n_resumes'])} resume(s)), "
+               f"written on {int(st['numba_threads'])} thread(s)")
+    click.echo("this code can go on from it: the command that started the run resumes it" if st["usable"]
+               else f"not usable by this code: {st['why_not']}")
+
+
+def _show_folder(folder, as_json) -> None:
+    """``show`` of a sweep's or study's folder (or its cases/): which cases are complete, damaged,
+    in progress (their checkpoints: where each stands) and, from the last run's status, failed."""
+    from pathlib import Path
+
+    from .. import checkpoint
+    from ..files import plain
+    from ..output import verify
+    root = Path(folder)
+    cases = root / "cases" if (root / "cases").is_dir() else root
+    complete, damaged, running, bad = [], {}, [], {}
+    for path in sorted(cases.glob("*.h5")):
+        reason = verify(path)
+        if reason:
+            damaged[path.stem] = reason
+        else:
+            complete.append(path.stem)
+    for path in sorted(cases.glob(f"*{checkpoint.SUFFIX}")):
+        try:
+            st = _checkpoint_state(path)
+        except checkpoint.CheckpointError as exc:
+            bad[path.name] = str(exc)
+            continue
+        running.append({"checkpoint": path.name, **st})
+    status = {}
+    for where in (root / "sweep_status.json", cases.parent / "sweep_status.json"):
+        if where.is_file():
+            try:
+                status = json.loads(where.read_text())
+            except (OSError, ValueError):
+                status = {}
+            break
+    failed = status.get("failed", {}) if isinstance(status.get("failed"), dict) else {}
+    failed = {k: v for k, v in failed.items() if k not in complete}
+    if as_json:
+        click.echo(json.dumps(plain({"status": "folder", "folder": str(root), "complete": complete,
+                                     "damaged": damaged, "in_progress": running, "unreadable_checkpoints": bad,
+                                     "failed_last_run": failed, "n_cases_last_run": status.get("n_cases")})))
+        return
+    click.echo(f"{root}: {len(complete)} case file(s) complete, {len(damaged)} damaged, {len(running)} case(s) "
+               "in progress")
+    if status.get("n_cases"):
+        click.echo(f"  its last run (sweep_status.json): {status.get('n_complete', '?')} of {status['n_cases']} "
+                   f"cases complete, {len(failed)} failed")
+    for name, reason in damaged.items():
+        click.echo(f"  damaged     {name}: {reason}")
+    for st in running:
+        frac = float(st["time"]) / st["t_end"] if st["t_end"] == st["t_end"] and st["t_end"] > 0 else float("nan")
+        click.echo(f"  in progress {st['checkpoint']}: t = {float(st['time']):.4g} of {st['t_end']:g} s "
+                   f"({100 * frac:.0f}%), step {int(st['n_steps'])}, {float(st['wall_time_s']):.0f} s of wall time "
+                   "so far"
+                   + ("" if st["usable"] else f"; not usable by this code: {st['why_not']}"))
+    for name, why in bad.items():
+        click.echo(f"  unreadable  {name}: {why}")
+    for name, error in failed.items():
+        click.echo(f"  failed      {name}: {error}")
 
 
 @main.command()
-@click.argument("case_file", type=click.Path(dir_okay=False, exists=True))
+@click.argument("case_file", type=click.Path(exists=True))
 @click.option("--json", "as_json", is_flag=True, help="Print the stored summary as one JSON object.")
 def show(case_file, as_json):
     """Print a stored case's summary again (and whether the file is intact); of a checkpoint
-    (<case>.<hash>.ckpt), where the run stands and whether this code can resume it.
+    (<case>.<hash>.ckpt), where its run stands and whether this code can resume it; of a sweep's or
+    study's folder, which cases are complete, damaged, in progress (where each stands) or failed.
 
     Example:  wallimpact show results/runs/quickstart_sph_a-30_v4.h5
     """
+    import os
+
     import h5py
 
+    if os.path.isdir(case_file):
+        _show_folder(case_file, as_json)
+        return
     if str(case_file).endswith(".ckpt"):
         _show_checkpoint(case_file, as_json)
         return
