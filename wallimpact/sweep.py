@@ -316,7 +316,7 @@ def _run_cases_locked(name, cases, selected, root, jobs, force, executor, schedu
             todo.append((case, path))
     n_resume = 0 if force else sum(checkpoint_path(p, c.hash).exists() for c, p in todo)
     echo(f"{kind} {name}: {len(cases)} cases, {len(skipped)} already complete, {len(todo)} to run"
-         + (f" ({n_resume} from their checkpoints)" if n_resume else "")
+         + (f", {n_resume} of them from a checkpoint" if n_resume else "")
          + (f", {len(not_run)} not selected by --only" if not_run else "")
          + f" ({executor}, {jobs} job(s) x {threads} thread(s))")
     log.write(event="start", name=name, cases=len(cases), skipped=len(skipped), to_run=len(todo), executor=executor,
