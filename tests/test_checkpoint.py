@@ -349,3 +349,25 @@ def test_show_of_a_folder_lists_complete_damaged_in_progress_and_failed_cases(tm
     as_json = json.loads(CliRunner().invoke(main, ["show", "--json", str(tmp_path / "sweep")]).output)
     assert as_json["complete"] == ["a"] and list(as_json["damaged"]) == ["b"] and \
         as_json["in_progress"][0]["n_steps"] == 51 and list(as_json["failed_last_run"]) == ["d"]
+
+
+def test_a_sweep_interrupted_in_a_case_goes_on_from_its_checkpoint(tmp_path, monkeypatch):
+    from wallimpact.sweep import run_sweep
+    tree = {**_tiny(), "sweep": {"scene.angle_deg": [0, 10]}}
+    straight = run_sweep(tree, out=tmp_path / "a", jobs=1, echo=lambda m: None, progress=False)
+    assert straight["n_complete"] == 2
+    with monkeypatch.context() as m:
+        _interrupt_at(m, 50)
+        with pytest.raises(interrupts.Interrupted):
+            run_sweep(tree, out=tmp_path / "b", jobs=1, echo=lambda m: None, progress=False)
+    interrupts._pending = None
+    assert len(list((tmp_path / "b" / "ck" / "cases").glob("*.ckpt"))) == 1
+    lines = []
+    status = run_sweep(tree, out=tmp_path / "b", jobs=1, echo=lines.append, progress=False)
+    assert status["n_complete"] == 2 and not list((tmp_path / "b" / "ck" / "cases").glob("*.ckpt"))
+    assert lines[0].startswith("sweep ck: 2 cases, 0 already complete, 2 to run, 1 of them from a checkpoint (")
+    assert any(ln.startswith("  case ") and ": resuming from checkpoint " in ln for ln in lines), lines
+    for name in sorted(p.name for p in (tmp_path / "a" / "ck" / "cases").glob("*.h5")):
+        with h5py.File(tmp_path / "a" / "ck" / "cases" / name) as a, \
+                h5py.File(tmp_path / "b" / "ck" / "cases" / name) as b:
+            assert a.attrs["data_sha256"] == b.attrs["data_sha256"], name
