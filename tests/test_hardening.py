@@ -145,8 +145,9 @@ def test_ctrl_c_stops_a_sweep_and_its_workers_and_counts_the_complete_cases(tmp_
     cfg = _sweep_config(tmp_path)
     cases = tmp_path / "out" / "tiny" / "cases"
     proc = _start(["sweep", cfg, "--out", tmp_path / "out", "--jobs", "2", "--no-report"], tmp_path)
-    assert _wait_for(lambda: len(_worker_pids(cases)) == 2)  # both workers stepping
+    assert _wait_for(lambda: len(_worker_pids(cases)) == 2)  # both workers built their case
     workers = _worker_pids(cases)
+    time.sleep(1.0)  # and stepping: a case stopped before its first step has no checkpoint to write
     t0 = time.time()
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
