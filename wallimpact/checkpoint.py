@@ -381,7 +381,6 @@ class Checkpointer:
         """Write the checkpoint; None when it could not be (the disk refused it, or a value of the
         state cannot be stored): said once by ``notify``, and the run goes on (a full disk must not
         end a run that could still finish); the last whole checkpoint stands."""
-        t0 = time.monotonic()
         try:
             state_of(self.parts(), self.path, self.attrs(), self.snapshots())
         except (OSError, TypeError, ValueError) as exc:
@@ -392,7 +391,5 @@ class Checkpointer:
             self.n_failed += 1
             return None
         self.last = time.monotonic()
-        self.seconds += self.last - t0
-        self.n_written += 1
         self.current = True
         return self.path
