@@ -67,3 +67,44 @@ def test_long_run_the_whole_block_passes(solver, tmp_path):
     _check_case(s, s["output"], solver, cfg.run.max_density_error)
     assert s["t_end_s"] == pytest.approx(2.0)
     assert s["impulse_n_s_per_m"] > 0
+
+
+@pytest.mark.parametrize("solver", ["sph", "vof"])
+def test_density_failure_names_where_the_liquid_is(solver):
+    """A density excursion is reported with the element that carries it: one element of a water
+    column compressed to 1.5 rho0 by hand trips the guard, and the message names that element's
+    position and density ratio (the column's others are at rho0: no gravity)."""
+    import re
+
+    from wallimpact import solvers
+    from wallimpact.errors import SimulationError
+    from wallimpact.probes import build_probes
+    from wallimpact.runner import make_simulation
+    from wallimpact.scene import build
+
+    from .scenes import hammer
+
+    cfg = C.resolve(hammer(solver=solver), {"vof.dx": 0.01})
+    scene = build(cfg)
+    solver_obj = solvers.get(solver).build(scene, cfg, build_probes(scene, 0.01))
+    sim = make_simulation(cfg, solver_obj)
+    if solver == "sph":
+        from wallimpact.sph.kernels import FLUID
+        from wallimpact.sph.solver import LOGR, X, Y
+        k = int(np.flatnonzero(solver_obj.kind == FLUID)[37])
+        solver_obj.state[LOGR, k] = np.log(1.5)
+        solver_obj._limits = (*solver_obj._limits[:2], 0.5, solver_obj._limits[3])
+        where = (solver_obj.state[X, k], solver_obj.state[Y, k])
+    else:
+        i, j = 90, 10  # inside the column: x = 0.395 m, y = 0.045 m
+        assert solver_obj.held[i, j] == 1
+        solver_obj.rho[i, j] = 1.5 * solver_obj.rho0
+        solver_obj._err = 0.5
+        where = (solver_obj.grid.xc[i], solver_obj.grid.yc[j])
+    with pytest.raises(SimulationError) as exc:
+        sim.check_health()
+    number = r"([-\d.e]+)"
+    m = re.search(rf"at the (cell|particle) \(x, y\) = \({number}, {number}\) m, rho/rho0 = {number}", str(exc.value))
+    assert m, str(exc.value)
+    assert abs(float(m.group(2)) - where[0]) < 1e-3 and abs(float(m.group(3)) - where[1]) < 1e-3
+    assert float(m.group(4)) == pytest.approx(1.5, abs=1e-3)

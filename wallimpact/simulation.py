@@ -18,7 +18,8 @@ between steps and when to stop.  Each iteration:
 4. ``max_steps`` stops the run;
 5. the step, then the one blow-up check of the run: non-finite elements, or the liquid's
    density error above ``max_density_error``, stop the run with the time, the step, the
-   cause and what to change.
+   cause, where the liquid is furthest from rho0 (the solver's ``worst_point``) and what to
+   change.
 
 Tests, benchmarks and :func:`wallimpact.runner.run_case` all run solvers through this loop.
 """
@@ -172,4 +173,14 @@ class Simulation:
         err = h["max_density_error"]
         if not err <= self.max_density_error:
             raise SimulationError(s.time, s.n_steps, f"max |rho/rho0 - 1| = {err:.3g} exceeds "
-                                  f"run.max_density_error = {self.max_density_error:g}", hint)
+                                  f"run.max_density_error = {self.max_density_error:g}{_where(s)}", hint)
+
+
+def _where(solver) -> str:
+    """' at the <cell|particle> (x, y) = (..) m, rho/rho0 = .., <notes>': where the solver's
+    liquid is furthest from rho0 (its worst_point; '' if it has no liquid)."""
+    w = solver.worst_point()
+    if not w:
+        return ""
+    notes = "".join(f", {n}" for n in w.get("notes", ()))
+    return (f" at the {w['what']} (x, y) = ({w['x']:.4g}, {w['y']:.4g}) m, rho/rho0 = {w['ratio']:.3g}{notes}")

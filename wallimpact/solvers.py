@@ -54,6 +54,10 @@ class Solver(Protocol):
         |rho/rho0 - 1| of the liquid, NaN if not finite) and n_nonfinite (elements whose state
         is not finite)."""
 
+    def worst_point(self) -> dict:
+        """Where the liquid's |rho/rho0 - 1| is largest, for the blow-up message: x, y [m], ratio
+        (rho/rho0), what ("cell", "particle") and notes (short phrases: a cut cell, a wall)."""
+
     def snapshot(self) -> dict[str, np.ndarray]:
         """The fields to store at a snapshot instant (float32 arrays)."""
 

@@ -249,6 +249,26 @@ class SPHSolver:
         err = float(self._limits[2]) if not self._n_nonfinite else float("nan")
         return {"max_density_error": err, "n_nonfinite": self._n_nonfinite, "what": "particles"}
 
+    def worst_point(self) -> dict:
+        """Where the liquid is most compressed or stretched (the fluid particle of max
+        |rho/rho0 - 1|): its position, its density ratio, and whether it is by a wall (its
+        nearest wall particle within 2 d0).  Read by the run loop's blow-up message only."""
+        st = self.state
+        fluid = np.flatnonzero(self.kind == K.FLUID)
+        if fluid.size == 0:
+            return {}
+        err = np.abs(np.expm1(st[LOGR, fluid]))
+        err[~np.isfinite(err)] = np.inf
+        k = fluid[int(np.argmax(err))]
+        x, y = float(st[X, k]), float(st[Y, k])
+        notes = []
+        wall = self.kind == K.WALL
+        if wall.any() and math.isfinite(x) and math.isfinite(y):
+            d = float(np.sqrt(np.min((st[X, wall] - x) ** 2 + (st[Y, wall] - y) ** 2)))
+            if d < 2.0 * self.d0:
+                notes.append(f"{d / self.d0:.2g} d0 from a wall particle")
+        return {"x": x, "y": y, "ratio": float(np.exp(st[LOGR, k])), "what": "particle", "notes": notes}
+
     def wall_pressure(self) -> np.ndarray:
         """Pressure [Pa] at every probe point at the current state."""
         t0 = time.perf_counter()

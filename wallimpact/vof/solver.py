@@ -504,6 +504,22 @@ class VOFSolver:
         """The liquid's max |rho/rho0 - 1| and the cells (or faces) whose state is not finite."""
         return {"max_density_error": float(self._err), "n_nonfinite": self._bad, "what": "cells or faces"}
 
+    def worst_point(self) -> dict:
+        """Where the liquid is most compressed or stretched (the cell of max |rho/rho0 - 1|): its
+        centre, its density ratio, and what sets it apart (a cut cell's open fraction, a
+        trapped-air pocket beside it).  Read by the run loop's blow-up message only."""
+        g = self.grid
+        err = np.where(self.held == 1, np.abs(self.rho / self.rho0 - 1.0), -1.0)
+        err[~np.isfinite(err)] = np.inf
+        i, j = np.unravel_index(int(np.argmax(err)), err.shape)
+        notes = []
+        if g.vol[i, j] < 1.0:
+            notes.append(f"a cut cell {g.vol[i, j]:.2g} open")
+        if self._air_band[i, j] == 1:
+            notes.append("beside a trapped-air pocket")
+        return {"x": float(g.xc[i]), "y": float(g.yc[j]), "ratio": float(self.rho[i, j] / self.rho0),
+                "what": "cell", "notes": notes}
+
     def wall_pressure(self) -> np.ndarray:
         """Pressure [Pa] at every probe point: the liquid cells next to the wall, carried
         hydrostatically to the wall point (see :func:`kernels.probe_pressure`)."""
