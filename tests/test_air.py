@@ -252,6 +252,32 @@ def test_the_paper_scene_at_45_degrees_and_6_m_s_with_air(solver, tmp_path):
         assert f["diagnostics/n_in_walls"][:].max() == 0
 
 
+def test_the_summary_names_the_first_pocket_and_a_study_reads_it_from_older_files(tmp_path):
+    """The summary's air_first_pocket_max_pa is the largest gauge pressure of the first pocket sealed
+    in the run's /air/ table (the one air_pockets.csv reports), never above the largest of any
+    pocket; a study reading a result file written before the summary had that value takes it from
+    the same table."""
+    import shutil
+
+    from wallimpact.air_report import first_pocket
+    from wallimpact.study import _case_attrs
+
+    cfg = C.resolve({"solver": "vof", "fidelity": "fast", "scene": {"angle_deg": 45.0, "v0": 4.0, "length": 0.5},
+                     "run": {"t_end": 0.05, "sample_dt": 1e-3}})
+    s = run_case(cfg, out_dir=tmp_path, progress=False)
+    with h5py.File(s["output"]) as f:
+        first = first_pocket(f)
+        t_sealed = f["air/t_sealed"][:]
+    assert first is not None and first["t_sealed_s"] == t_sealed.min() == s["air_first_sealed_s"]
+    assert s["air_first_pocket_max_pa"] == first["max_pressure_pa"] > 0
+    assert s["air_first_pocket_max_pa"] <= s["air_max_pressure_pa"]
+    old = tmp_path / "old.h5"
+    shutil.copy(s["output"], old)
+    with h5py.File(old, "a") as f:
+        del f.attrs["air_first_pocket_max_pa"]
+    assert _case_attrs(old)["air_first_pocket_max_pa"] == s["air_first_pocket_max_pa"]
+
+
 def test_a_sweep_with_air_reports_its_pockets_and_compares_with_one_without(tmp_path):
     """Two small VOF sweeps of the paper scene at +30 and +45 deg (a 0.5 m block, dx = 0.02 m, the
     first 0.05 s), with air.model adiabatic and none: the report of the first lists its pockets

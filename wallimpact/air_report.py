@@ -22,7 +22,9 @@ COLUMNS = ["case", "solver", "angle_deg", "v0", "pockets_sealed", "t_sealed_s", 
            "max_pressure_pa", "min_volume_m2", "how_ended", "t_ended_s", "max_pressure_any_pa"]
 
 
-def _first_pocket(f) -> dict | None:
+def first_pocket(f) -> dict | None:
+    """The first pocket sealed in an open result file (the lowest id on a tie): its row of
+    air_pockets.csv, with its id; None without pockets."""
     a = f["air"]
     ids = a["pocket_id"][:]
     if len(ids) == 0:
@@ -44,7 +46,7 @@ def air_table(root: str | Path, case_names) -> tuple[pd.DataFrame, dict]:
             if "air" not in f:
                 continue
             attrs = read_attrs(f)
-            first = _first_pocket(f)
+            first = first_pocket(f)
             row = {"case": name, "solver": attrs.get("solver"), "angle_deg": attrs.get("angle_deg", np.nan),
                    "v0": attrs.get("v0", np.nan), "pockets_sealed": int(attrs.get("air_pockets_sealed", 0))}
             if first is not None:

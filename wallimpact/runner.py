@@ -152,12 +152,19 @@ class AirLog:
 
 
 def air_summary(tracker) -> dict:
-    """The summary's air values: pockets sealed, the largest gauge pressure any reached."""
+    """The summary's air values: pockets sealed, the largest gauge pressure any reached, and that
+    of the first pocket sealed: the one the first contact traps (under an overhanging wall, the
+    pocket between the block's front and the wall; it keeps its id through splits as the part
+    that takes most of it).  A finer spacing resolves more and smaller bubbles, which the water
+    compresses further, so the largest of any pocket grows with resolution where the first
+    pocket's does not (docs/trapped-air.md, "One level finer at +25°")."""
     if tracker is None:
         return {"air_model": "none"}
     pockets = tracker.pockets()
+    first = min(pockets, key=lambda p: (p.t_sealed, p.id), default=None)
     return {"air_model": "adiabatic", "air_pockets_sealed": int(tracker.n_sealed),
             "air_max_pressure_pa": float(max((p.max_pressure for p in pockets), default=0.0)),
+            "air_first_pocket_max_pa": float(first.max_pressure) if first is not None else float("nan"),
             "air_first_sealed_s": float(min((p.t_sealed for p in pockets), default=float("nan"))),
             "air_volume_sealed_m2": float(max((p.v_sealed for p in pockets), default=0.0))}
 

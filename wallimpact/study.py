@@ -62,6 +62,7 @@ import pandas as pd
 import yaml
 
 from . import solvers
+from .air_report import first_pocket
 from .config import SOLVERS, ConfigError, _set_dotted, resolve
 from .end_time import evaluate_end_time_rule, rule_summary
 from .files import read_attrs, save_figure, write_csv, write_json, write_text
@@ -77,6 +78,7 @@ QUANTITIES = {  # summary key -> short name used in the tables
     "impact_stage_pa": "impact_stage",  # peaks.DEFINITIONS["impact_stage"], from the series
     "peak_force_n_per_m": "peak_force",
     "impulse_n_s_per_m": "impulse",
+    "air_first_pocket_max_pa": "pocket_pressure",  # with air: the first pocket's largest gauge pressure
 }
 SHORT_KEYS = {"sph.d0": "d0", "vof.dx": "dx", "fluid.c0": "c0", "sph.cfl": "cfl", "vof.cfl": "cfl",
               "scene.gap": "gap", "scene.length": "L", "run.t_end": "tend", "fidelity": "preset"}
@@ -295,6 +297,9 @@ def _case_attrs(path: Path) -> dict | None:
             if attrs.get("status") != "complete":
                 return None
             attrs.update(sensor_values(f))
+            if "air_first_pocket_max_pa" not in attrs and "air" in f:  # written before the summary had it
+                first = first_pocket(f)
+                attrs["air_first_pocket_max_pa"] = first["max_pressure_pa"] if first else float("nan")
     except (OSError, KeyError):
         return None
     return attrs
@@ -618,8 +623,9 @@ def _plot_convergence(df: pd.DataFrame, gt: pd.DataFrame, solver: str, path: Pat
     reps = df[(df.solver == solver) & (df.group == "replica") & df.complete]
     if g.empty:
         return None
-    fig, axes = plt.subplots(1, len(QUANTITIES), figsize=(4.2 * len(QUANTITIES), 4.2))
-    for ax, (q, short) in zip(axes, QUANTITIES.items()):
+    shown = {q: short for q, short in QUANTITIES.items() if g[q].notna().any()}  # the pocket's: with air only
+    fig, axes = plt.subplots(1, len(shown), figsize=(4.2 * len(shown), 4.2), squeeze=False)
+    for ax, (q, short) in zip(axes[0], shown.items()):
         for scene, s in g.groupby("scene"):
             s = s.drop_duplicates("case").sort_values("value", key=lambda v: v.astype(float))
             label = scene

@@ -515,8 +515,10 @@ class VOFSolver:
         notes = []
         if g.vol[i, j] < 1.0:
             notes.append(f"a cut cell {g.vol[i, j]:.2g} open")
-        if self._air_band[i, j] == 1:
-            notes.append("beside a trapped-air pocket")
+        if self._air_band[i, j] == 1:  # the band's pv is its pocket's gauge pressure
+            pv = float(self._pv[i, j])
+            bulk = self.rho0 * self.c0 ** 2
+            notes.append(f"beside a trapped-air pocket at {pv:.3g} Pa ({pv / bulk:.2g} rho0 c0^2)")
         return {"x": float(g.xc[i]), "y": float(g.yc[j]), "ratio": float(self.rho[i, j] / self.rho0),
                 "what": "cell", "notes": notes}
 
