@@ -255,8 +255,8 @@ def test_the_paper_scene_at_45_degrees_and_6_m_s_with_air(solver, tmp_path):
 def test_the_summary_names_the_first_pocket_and_a_study_reads_it_from_older_files(tmp_path):
     """The summary's air_first_pocket_max_pa is the largest gauge pressure of the first pocket sealed
     in the run's /air/ table (the one air_pockets.csv reports), never above the largest of any
-    pocket; a study reading a result file written before the summary had that value takes it from
-    the same table."""
+    pocket; a study and `show` reading a result file written before the summary had that value take
+    it from the same table."""
     import shutil
 
     from wallimpact.air_report import first_pocket
@@ -276,6 +276,14 @@ def test_the_summary_names_the_first_pocket_and_a_study_reads_it_from_older_file
     with h5py.File(old, "a") as f:
         del f.attrs["air_first_pocket_max_pa"]
     assert _case_attrs(old)["air_first_pocket_max_pa"] == s["air_first_pocket_max_pa"]
+    from click.testing import CliRunner
+
+    from wallimpact.cli import main
+    r = CliRunner().invoke(main, ["show", str(old)])
+    assert r.exit_code == 0, r.output
+    line = next(ln for ln in r.output.splitlines() if ln.startswith("trapped air"))
+    assert float(line.split()[2]) == pytest.approx(s["air_first_pocket_max_pa"], abs=0.06)  # printed to 0.1 Pa
+    assert "first pocket" in line
 
 
 def test_a_sweep_with_air_reports_its_pockets_and_compares_with_one_without(tmp_path):

@@ -36,6 +36,15 @@ def first_pocket(f) -> dict | None:
             "max_pressure_any_pa": float(np.max(a["max_pressure"][:]))}
 
 
+def fill_first_pocket(f, attrs: dict) -> dict:
+    """``attrs`` (a result file's summary) with air_first_pocket_max_pa taken from the file's /air/
+    table where the summary lacks it (files written before the summary had it)."""
+    if "air_first_pocket_max_pa" not in attrs and "air" in f:
+        first = first_pocket(f)
+        attrs["air_first_pocket_max_pa"] = first["max_pressure_pa"] if first else float("nan")
+    return attrs
+
+
 def air_table(root: str | Path, case_names) -> tuple[pd.DataFrame, dict]:
     """(one row per case with an /air group, {case: (time since contact, pressure) of its first
     pocket}); cases without air are left out."""

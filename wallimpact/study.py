@@ -62,7 +62,7 @@ import pandas as pd
 import yaml
 
 from . import solvers
-from .air_report import first_pocket
+from .air_report import fill_first_pocket
 from .config import SOLVERS, ConfigError, _set_dotted, resolve
 from .end_time import evaluate_end_time_rule, rule_summary
 from .files import read_attrs, save_figure, write_csv, write_json, write_text
@@ -297,9 +297,7 @@ def _case_attrs(path: Path) -> dict | None:
             if attrs.get("status") != "complete":
                 return None
             attrs.update(sensor_values(f))
-            if "air_first_pocket_max_pa" not in attrs and "air" in f:  # written before the summary had it
-                first = first_pocket(f)
-                attrs["air_first_pocket_max_pa"] = first["max_pressure_pa"] if first else float("nan")
+            fill_first_pocket(f, attrs)
     except (OSError, KeyError):
         return None
     return attrs

@@ -223,6 +223,7 @@ def show(case_file, as_json):
         _show_checkpoint(case_file, as_json)
         return
 
+    from ..air_report import fill_first_pocket
     from ..files import plain, read_attrs
     from ..output import verify
     from ..peaks import sensor_values
@@ -233,6 +234,7 @@ def show(case_file, as_json):
             attrs = read_attrs(f)
             if not reason:
                 attrs.update(sensor_values(f))
+                fill_first_pocket(f, attrs)
     except (OSError, KeyError, ValueError) as exc:
         fail(f"{case_file}: not a wallimpact case file ({type(exc).__name__})", EXIT_BAD_INPUT)
     if reason:
