@@ -2,8 +2,8 @@
 # the ladder d0 = 0.01 / 0.005 / 0.0025 m (wallimpact study configs/air_study_sph_vfine.yaml;
 # docs/trapped-air.md), where configs/air_study_sph_replicas.yaml found the level means of 0.01 and
 # 0.005 m apart by more than their runs' spread.  Otherwise that study's settings, so its 0.01 and
-# 0.005 m runs are the same discretisation.  About 3.5 h on 2 cores from nothing (the 0.0025 m runs:
-# 320,000 particles; 18,961 steps, 1.9 h of one core at 6 m/s; 42,056 steps, 1.6 h on 2 threads at
+# 0.005 m runs are the same discretisation.  About 4 h on 2 cores from nothing (the 0.0025 m runs:
+# 320,000 particles; 18,961 steps, 1.9 h on one thread at 6 m/s; 42,056 steps, 1.6 h on 2 threads at
 # 2 m/s; each writes a checkpoint every 10 min, so the study can be stopped and resumed: the same
 # command goes on).
 name: air_study_sph_vfine
