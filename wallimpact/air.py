@@ -43,6 +43,15 @@ import numpy as np
 VAPOUR_SHARE = 0.5  # a region less than this share of which was air at the last labelling is vapour
 
 
+def first_sealed(pocket_id, t_sealed) -> int:
+    """The index of the first pocket sealed in the columns of :meth:`PocketTracker.table` (the
+    lowest id on a tie): the one the first contact traps, which the summary and air_pockets.csv
+    report; -1 without pockets."""
+    if len(pocket_id) == 0:
+        return -1
+    return int(np.lexsort((pocket_id, t_sealed))[0])
+
+
 @dataclass
 class Pocket:
     id: int

@@ -16,6 +16,7 @@ import h5py
 import numpy as np
 import pandas as pd
 
+from .air import first_sealed
 from .files import read_attrs, save_figure, write_csv
 
 COLUMNS = ["case", "solver", "angle_deg", "v0", "pockets_sealed", "t_sealed_s", "v_sealed_m2",
@@ -27,9 +28,9 @@ def first_pocket(f) -> dict | None:
     air_pockets.csv, with its id; None without pockets."""
     a = f["air"]
     ids = a["pocket_id"][:]
-    if len(ids) == 0:
+    k = first_sealed(ids, a["t_sealed"][:])
+    if k < 0:
         return None
-    k = int(np.lexsort((ids, a["t_sealed"][:]))[0])  # the first sealed (the lowest id on a tie)
     return {"id": int(ids[k]), "t_sealed_s": float(a["t_sealed"][k]), "v_sealed_m2": float(a["v_sealed"][k]),
             "max_pressure_pa": float(a["max_pressure"][k]), "min_volume_m2": float(a["min_volume"][k]),
             "how_ended": a["how_ended"][k].decode(), "t_ended_s": float(a["t_ended"][k]),

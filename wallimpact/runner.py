@@ -17,6 +17,7 @@ import numpy as np
 
 from . import checkpoint, solvers
 from . import scene as scene_mod
+from .air import first_sealed
 from .config import Config
 from .end_time import StopRule
 from .files import read_attrs, remove_stale_temporaries
@@ -160,13 +161,14 @@ def air_summary(tracker) -> dict:
     pocket's does not (docs/trapped-air.md, "One level finer at +25°")."""
     if tracker is None:
         return {"air_model": "none"}
-    pockets = tracker.pockets()
-    first = min(pockets, key=lambda p: (p.t_sealed, p.id), default=None)
+    t = tracker.table()
+    k = first_sealed(t["pocket_id"], t["t_sealed"])
+    nan = float("nan")
     return {"air_model": "adiabatic", "air_pockets_sealed": int(tracker.n_sealed),
-            "air_max_pressure_pa": float(max((p.max_pressure for p in pockets), default=0.0)),
-            "air_first_pocket_max_pa": float(first.max_pressure) if first is not None else float("nan"),
-            "air_first_sealed_s": float(min((p.t_sealed for p in pockets), default=float("nan"))),
-            "air_volume_sealed_m2": float(max((p.v_sealed for p in pockets), default=0.0))}
+            "air_max_pressure_pa": float(t["max_pressure"].max(initial=0.0)),
+            "air_first_pocket_max_pa": float(t["max_pressure"][k]) if k >= 0 else nan,
+            "air_first_sealed_s": float(t["t_sealed"][k]) if k >= 0 else nan,
+            "air_volume_sealed_m2": float(t["v_sealed"].max(initial=0.0))}
 
 
 def record_wall(recorder: WallRecorder, solver, t: float, dt: float) -> None:

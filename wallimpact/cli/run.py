@@ -138,15 +138,10 @@ def format_summary(s: dict) -> str:
         lines.append(f"rho0 c0 v0 (reference) {s['rho0_c0_v0_pa']:12.1f} Pa")
     if s.get("air_model") == "adiabatic":
         if s.get("air_pockets_sealed"):
-            if "air_first_pocket_max_pa" in s:
-                lines.append(f"trapped air            {s['air_first_pocket_max_pa']:12.1f} Pa  the first pocket's "
-                             f"largest pressure (gauge; sealed at t = {s['air_first_sealed_s']:.4f} s); "
-                             f"{s['air_pockets_sealed']} pocket(s) sealed, the largest of any "
-                             f"{s['air_max_pressure_pa']:.1f} Pa")
-            else:  # a file written before the summary named the first pocket
-                lines.append(f"trapped air            {s['air_max_pressure_pa']:12.1f} Pa  the largest of any pocket "
-                             f"(gauge); {s['air_pockets_sealed']} pocket(s) sealed, the first at "
-                             f"t = {s['air_first_sealed_s']:.4f} s")
+            lines.append(f"trapped air            {s['air_first_pocket_max_pa']:12.1f} Pa  the first pocket's "
+                         f"largest pressure (gauge; sealed at t = {s['air_first_sealed_s']:.4f} s); "
+                         f"{s['air_pockets_sealed']} pocket(s) sealed, the largest of any "
+                         f"{s['air_max_pressure_pa']:.1f} Pa")
         else:
             lines.append("trapped air            none sealed")
     lines += [
